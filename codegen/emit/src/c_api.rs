@@ -12,8 +12,9 @@
 use crate::controller::Float;
 use crate::expr::ident;
 use crate::layout::SystemNames;
+use crate::target::Target;
 use nhpid_model::Model;
-use proc_macro2::{Literal, TokenStream};
+use proc_macro2::{Ident, Literal, TokenStream};
 use quote::quote;
 
 /// One error code per `ControlError` variant, plus a null pointer: `(C suffix, variant, code,
@@ -78,13 +79,13 @@ impl Ty {
         }
     }
 
-    /// The Rust type (`f64` is retyped with the rest of the file for `--float f32`).
-    fn rust(self) -> TokenStream {
+    /// The Rust type, `real` the scalar type.
+    fn rust(self, real: &Ident) -> TokenStream {
         match self {
             Ty::Ctl => quote!(*mut CtlStorage),
-            Ty::Real => quote!(f64),
-            Ty::ConstRealPtr => quote!(*const f64),
-            Ty::RealPtr => quote!(*mut f64),
+            Ty::Real => quote!(#real),
+            Ty::ConstRealPtr => quote!(*const #real),
+            Ty::RealPtr => quote!(*mut #real),
             Ty::U8Ptr => quote!(*mut u8),
             Ty::ConstCharPtr => quote!(*const core::ffi::c_char),
             Ty::Size => quote!(usize),
@@ -104,7 +105,10 @@ struct Function {
 pub struct CApi {
     /// Symbol prefix (`diffdrive_`), lower case; the macros' prefix is its upper case.
     prefix: String,
+    /// The scalar type in C (`double`, `float`).
     real: &'static str,
+    /// The scalar type in Rust (`f64`, `f32`).
+    rust_real: Ident,
     config_len: usize,
     dim: usize,
     inputs: usize,
@@ -140,6 +144,7 @@ impl CApi {
                 Float::F64 => "double",
                 Float::F32 => "float",
             },
+            rust_real: Target::controller(float).real(),
             config_len: model.syms().config.len(),
             dim,
             inputs,
@@ -159,34 +164,77 @@ impl CApi {
         self.prefix.to_uppercase()
     }
 
+    /// The exported functions, in header order.
     fn functions(&self) -> Vec<Function> {
+        vec![
+            self.init(),
+            self.update(),
+            self.reset(),
+            self.set_param(),
+            self.set_limit(),
+        ]
+    }
+
+    /// `init`: the controller written into the caller's storage.
+    fn init(&self) -> Function {
+        Function {
+            name: "init",
+            params: vec![("ctl", Ty::Ctl)],
+            doc: vec![
+                "Writes a controller with the spec's parameters, gains and limits, z = 0, into"
+                    .into(),
+                "the caller's storage (no heap). Call it before any other function.".into(),
+            ],
+            body: quote! {
+                if ctl.is_null() {
+                    return ERR_NULL;
+                }
+                __nhpid_comment!("SAFETY: `ctl` is not null (checked) and, by the caller's contract, points to");
+                __nhpid_comment!("writable storage of the declared type, which the assertion above shows is large");
+                __nhpid_comment!("and aligned enough for the controller.");
+                unsafe {
+                    ctl.cast::<Controller>().write(Controller::default());
+                }
+                OK
+            },
+        }
+    }
+
+    /// The parameters of `update`: `t` only for a tracking controller.
+    fn update_params(&self) -> Vec<(&'static str, Ty)> {
+        let mut params = vec![
+            ("ctl", Ty::Ctl),
+            ("q", Ty::ConstRealPtr),
+            ("v", Ty::ConstRealPtr),
+        ];
+        if self.tracking {
+            params.push(("t", Ty::Real));
+        }
+        params.extend([
+            ("dt", Ty::Real),
+            ("gamma", Ty::RealPtr),
+            ("u", Ty::RealPtr),
+            ("saturated", Ty::U8Ptr),
+        ]);
+        params
+    }
+
+    /// `update`: one sample, from the caller's arrays into the caller's arrays.
+    fn update(&self) -> Function {
         let (n, cl, k, kc) = (
             Literal::usize_unsuffixed(self.dim),
             Literal::usize_unsuffixed(self.config_len),
             Literal::usize_unsuffixed(self.inputs),
             Literal::usize_unsuffixed(self.commands),
         );
+        let real = &self.rust_real;
         let p = self.macro_prefix();
-        let mut update_params = vec![
-            ("ctl", Ty::Ctl),
-            ("q", Ty::ConstRealPtr),
-            ("v", Ty::ConstRealPtr),
-        ];
-        if self.tracking {
-            update_params.push(("t", Ty::Real));
-        }
-        update_params.extend([
-            ("dt", Ty::Real),
-            ("gamma", Ty::RealPtr),
-            ("u", Ty::RealPtr),
-            ("saturated", Ty::U8Ptr),
-        ]);
         let t_arg = if self.tracking { quote!(t,) } else { quote!() };
         let (u_unused, u_check, u_write) = if self.inputs > 0 {
             (
                 quote!(),
                 quote!(|| u.is_null()),
-                quote!(u.cast::<[f64; #k]>().write(out.u);),
+                quote!(u.cast::<[#real; #k]>().write(out.u);),
             )
         } else {
             (
@@ -198,133 +246,120 @@ impl CApi {
                 quote!(),
             )
         };
-        vec![
-            Function {
-                name: "init",
-                params: vec![("ctl", Ty::Ctl)],
-                doc: vec![
-                    "Writes a controller with the spec's parameters, gains and limits, z = 0, into"
-                        .into(),
-                    "the caller's storage (no heap). Call it before any other function.".into(),
-                ],
-                body: quote! {
-                    if ctl.is_null() {
-                        return ERR_NULL;
-                    }
-                    __nhpid_comment!("SAFETY: `ctl` is not null (checked) and, by the caller's contract, points to");
-                    __nhpid_comment!("writable storage of the declared type, which the assertion above shows is large");
-                    __nhpid_comment!("and aligned enough for the controller.");
-                    unsafe {
-                        ctl.cast::<Controller>().write(Controller::default());
-                    }
-                    OK
-                },
-            },
-            Function {
-                name: "update",
-                params: update_params,
-                doc: vec![
-                    format!(
-                        "One sample: reads q[{p}CONFIG_LEN] and v[{p}DIM]; writes gamma[{p}DIM],"
-                    ),
-                    format!("u[{p}INPUTS] (unused and may be NULL when {p}INPUTS is 0) and"),
-                    format!(
-                        "saturated[{p}COMMANDS] (1: clipped at its limit). Returns {p}OK, or an"
-                    ),
-                    "error code with the outputs and the integral state unchanged.".into(),
-                ],
-                body: quote! {
-                    #u_unused
-                    if ctl.is_null() || q.is_null() || v.is_null() || gamma.is_null() || saturated.is_null() #u_check {
-                        return ERR_NULL;
-                    }
-                    __nhpid_comment!("SAFETY: none is null (checked); by the caller's contract `ctl` was initialised");
-                    __nhpid_comment!("by `init`, `q` and `v` point to the header's number of readable reals, and none");
-                    __nhpid_comment!("of them overlaps the controller's storage.");
-                    let (c, q, v) = unsafe {
-                        (
-                            &mut *ctl.cast::<Controller>(),
-                            &*q.cast::<[f64; #cl]>(),
-                            &*v.cast::<[f64; #n]>(),
-                        )
-                    };
-                    match c.update(q, v, #t_arg dt) {
-                        Ok(out) => {
-                            __nhpid_comment!("SAFETY: not null (checked); by the caller's contract the outputs have the");
-                            __nhpid_comment!("header's number of writable slots each.");
-                            unsafe {
-                                gamma.cast::<[f64; #n]>().write(out.gamma);
-                                #u_write
-                                saturated.cast::<[u8; #kc]>().write(out.saturated.map(u8::from));
-                            }
-                            OK
+        Function {
+            name: "update",
+            params: self.update_params(),
+            doc: vec![
+                format!("One sample: reads q[{p}CONFIG_LEN] and v[{p}DIM]; writes gamma[{p}DIM],"),
+                format!("u[{p}INPUTS] (unused and may be NULL when {p}INPUTS is 0) and"),
+                format!("saturated[{p}COMMANDS] (1: clipped at its limit). Returns {p}OK, or an"),
+                "error code with the outputs and the integral state unchanged.".into(),
+            ],
+            body: quote! {
+                #u_unused
+                if ctl.is_null() || q.is_null() || v.is_null() || gamma.is_null() || saturated.is_null() #u_check {
+                    return ERR_NULL;
+                }
+                __nhpid_comment!("SAFETY: none is null (checked); by the caller's contract `ctl` was initialised");
+                __nhpid_comment!("by `init`, `q` and `v` point to the header's number of readable reals, and none");
+                __nhpid_comment!("of them overlaps the controller's storage.");
+                let (c, q, v) = unsafe {
+                    (
+                        &mut *ctl.cast::<Controller>(),
+                        &*q.cast::<[#real; #cl]>(),
+                        &*v.cast::<[#real; #n]>(),
+                    )
+                };
+                match c.update(q, v, #t_arg dt) {
+                    Ok(out) => {
+                        __nhpid_comment!("SAFETY: not null (checked); by the caller's contract the outputs have the");
+                        __nhpid_comment!("header's number of writable slots each.");
+                        unsafe {
+                            gamma.cast::<[#real; #n]>().write(out.gamma);
+                            #u_write
+                            saturated.cast::<[u8; #kc]>().write(out.saturated.map(u8::from));
                         }
-                        Err(e) => error_code(e),
+                        OK
                     }
-                },
+                    Err(e) => error_code(e),
+                }
             },
-            Function {
-                name: "reset",
-                params: vec![("ctl", Ty::Ctl)],
-                doc: vec!["Forgets the integral state (z = 0).".into()],
-                body: quote! {
-                    if ctl.is_null() {
-                        return ERR_NULL;
-                    }
-                    __nhpid_comment!("SAFETY: not null (checked); initialised by `init` (the caller's contract).");
-                    unsafe {
-                        (*ctl.cast::<Controller>()).reset();
-                    }
-                    OK
-                },
+        }
+    }
+
+    /// `reset`: `z = 0`.
+    fn reset(&self) -> Function {
+        Function {
+            name: "reset",
+            params: vec![("ctl", Ty::Ctl)],
+            doc: vec!["Forgets the integral state (z = 0).".into()],
+            body: quote! {
+                if ctl.is_null() {
+                    return ERR_NULL;
+                }
+                __nhpid_comment!("SAFETY: not null (checked); initialised by `init` (the caller's contract).");
+                unsafe {
+                    (*ctl.cast::<Controller>()).reset();
+                }
+                OK
             },
-            Function {
-                name: "set_param",
-                params: vec![
-                    ("ctl", Ty::Ctl),
-                    ("name", Ty::ConstCharPtr),
-                    ("value", Ty::Real),
-                ],
-                doc: vec![format!(
-                    "Sets a parameter or gain by its spec name (the names: {p}PARAM_NAMES)."
-                )],
-                body: quote! {
-                    if ctl.is_null() || name.is_null() {
-                        return ERR_NULL;
-                    }
-                    __nhpid_comment!("SAFETY: not null (checked); by the caller's contract `ctl` was initialised by");
-                    __nhpid_comment!("`init` and `name` is a NUL-terminated string.");
-                    let (c, name) = unsafe { (&mut *ctl.cast::<Controller>(), core::ffi::CStr::from_ptr(name)) };
-                    let Ok(name) = name.to_str() else {
-                        return ERR_UNKNOWN_PARAM;
-                    };
-                    status(c.set_param(name, value))
-                },
+        }
+    }
+
+    /// `set_param`: a parameter or gain by its NUL-terminated spec name.
+    fn set_param(&self) -> Function {
+        let p = self.macro_prefix();
+        Function {
+            name: "set_param",
+            params: vec![
+                ("ctl", Ty::Ctl),
+                ("name", Ty::ConstCharPtr),
+                ("value", Ty::Real),
+            ],
+            doc: vec![format!(
+                "Sets a parameter or gain by its spec name (the names: {p}PARAM_NAMES)."
+            )],
+            body: quote! {
+                if ctl.is_null() || name.is_null() {
+                    return ERR_NULL;
+                }
+                __nhpid_comment!("SAFETY: not null (checked); by the caller's contract `ctl` was initialised by");
+                __nhpid_comment!("`init` and `name` is a NUL-terminated string.");
+                let (c, name) = unsafe { (&mut *ctl.cast::<Controller>(), core::ffi::CStr::from_ptr(name)) };
+                let Ok(name) = name.to_str() else {
+                    return ERR_UNKNOWN_PARAM;
+                };
+                status(c.set_param(name, value))
             },
-            Function {
-                name: "set_limit",
-                params: vec![("ctl", Ty::Ctl), ("index", Ty::Size), ("value", Ty::Real)],
-                doc: vec![
-                    format!(
-                        "Sets the limit of command `index` (< {p}COMMANDS, in the order of {p}LIMIT_NAMES):"
-                    ),
-                    "|command| <= value, value > 0 (INFINITY: none).".into(),
-                ],
-                body: quote! {
-                    if ctl.is_null() {
-                        return ERR_NULL;
-                    }
-                    __nhpid_comment!("SAFETY: not null (checked); initialised by `init` (the caller's contract).");
-                    let c = unsafe { &mut *ctl.cast::<Controller>() };
-                    let mut limits = *c.limits();
-                    let Some(slot) = limits.get_mut(index) else {
-                        return ERR_INVALID_PARAM;
-                    };
-                    *slot = value;
-                    status(c.set_limits(limits))
-                },
+        }
+    }
+
+    /// `set_limit`: one command's limit by index.
+    fn set_limit(&self) -> Function {
+        let p = self.macro_prefix();
+        Function {
+            name: "set_limit",
+            params: vec![("ctl", Ty::Ctl), ("index", Ty::Size), ("value", Ty::Real)],
+            doc: vec![
+                format!(
+                    "Sets the limit of command `index` (< {p}COMMANDS, in the order of {p}LIMIT_NAMES):"
+                ),
+                "|command| <= value, value > 0 (INFINITY: none).".into(),
+            ],
+            body: quote! {
+                if ctl.is_null() {
+                    return ERR_NULL;
+                }
+                __nhpid_comment!("SAFETY: not null (checked); initialised by `init` (the caller's contract).");
+                let c = unsafe { &mut *ctl.cast::<Controller>() };
+                let mut limits = *c.limits();
+                let Some(slot) = limits.get_mut(index) else {
+                    return ERR_INVALID_PARAM;
+                };
+                *slot = value;
+                status(c.set_limits(limits))
             },
-        ]
+        }
     }
 
     /// The Rust module of the C ABI, placed after the controller's module.
@@ -333,6 +368,7 @@ impl CApi {
         let controller_mod = ident(&format!("{}_controller", self.module));
         let ty = ident(&self.type_name);
         let len = Literal::usize_unsuffixed(self.storage_len);
+        let real = &self.rust_real;
         let (n, cl, k, kc) = (
             Literal::usize_unsuffixed(self.dim),
             Literal::usize_unsuffixed(self.config_len),
@@ -354,7 +390,7 @@ impl CApi {
             let symbol = ident(&format!("{}{}", self.prefix, f.name));
             let params = f.params.iter().map(|(name, ty)| {
                 let name = ident(name);
-                let ty = ty.rust();
+                let ty = ty.rust(&self.rust_real);
                 quote!(#name: #ty)
             });
             let doc = f.doc.iter().map(|l| {
@@ -388,7 +424,7 @@ impl CApi {
                 /// The storage the C side declares (`PREFIX_ctl`): opaque reals.
                 #[repr(C)]
                 pub struct CtlStorage {
-                    _opaque: [f64; #len],
+                    _opaque: [#real; #len],
                 }
 
                 __nhpid_comment!("The header's storage holds the controller, and its sizes are the controller's.");

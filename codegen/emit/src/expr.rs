@@ -2,6 +2,7 @@
 //! names, and arithmetic with the parentheses the evaluation order needs.
 
 use crate::names::Scope;
+use crate::target::Target;
 use nhpid_sym::{Ctx, Func, Op, Operand, Program, Rational};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{ToTokens, quote};
@@ -77,6 +78,8 @@ pub struct Printer<'a> {
     exprs: RefCell<Vec<Expr>>,
     /// The statement runs handed out so far (their `exprs` unused: those are in `exprs`).
     spliced: Spliced,
+    /// The scalar type of typed literals (`2f64.sin()`).
+    pub target: Target,
 }
 
 /// What stands behind a method's placeholders (see [`Printer::take_spliced`]).
@@ -95,131 +98,22 @@ impl<'a> Printer<'a> {
         prog: &'a Program,
         inputs: Vec<InputRef>,
         scope: &mut Scope,
+        target: Target,
     ) -> Printer<'a> {
         let _ = ctx;
-        let uses = prog.use_counts();
-        let n = prog.temps.len();
-        let mut must = vec![false; n];
-        for (i, t) in prog.temps.iter().enumerate() {
-            match &t.op {
-                Op::Func(..) | Op::Sqrt(_) | Op::Pow(..) => must[i] = true,
-                _ => {}
-            }
-            if let Op::Powi(Operand::Temp(b), _) = &t.op {
-                must[*b] = true;
-            }
-            if uses[i] >= 2 {
-                must[i] = true;
-            }
-        }
-        // Small multi-use expressions (a product or difference of two atoms) read better
-        // inlined, and cost nothing: the compiler's value numbering shares them again.
-        let mut is_base = vec![false; n];
-        for t in &prog.temps {
-            if let Op::Powi(Operand::Temp(b), _) = &t.op {
-                is_base[*b] = true;
-            }
-        }
-        let mut weight = vec![0u32; n];
-        for (i, t) in prog.temps.iter().enumerate() {
-            let w: u32 = 1 + t
-                .op
-                .operands()
-                .iter()
-                .map(|o| match o {
-                    Operand::Temp(j) if !must[*j] => weight[*j],
-                    _ => 0,
-                })
-                .sum::<u32>();
-            weight[i] = w;
-            let atom = matches!(t.op, Op::Func(..) | Op::Sqrt(_) | Op::Pow(..));
-            let base = is_base[i];
-            if must[i] && !atom && !base && w <= 2 && t.op.operands().len() <= 2 {
-                must[i] = false;
-            }
-        }
-        let mut divisions: Vec<(usize, u32)> = Vec::new();
-        for t in &prog.temps {
-            if let Op::Div(_, Operand::Input(k)) = &t.op {
-                if matches!(inputs[*k], InputRef::Local(_)) {
-                    match divisions.iter_mut().find(|(j, _)| j == k) {
-                        Some((_, c)) => *c += 1,
-                        None => divisions.push((*k, 1)),
-                    }
-                }
-            }
-        }
-        divisions.sort();
-        let recip: Vec<(usize, String)> = divisions
-            .into_iter()
-            .filter(|&(_, c)| c >= 2)
-            .map(|(k, _)| {
-                let InputRef::Local(name) = &inputs[k] else {
-                    unreachable!("filtered to locals")
-                };
-                (k, scope.claim(&format!("inv_{name}")))
-            })
-            .collect();
-        let mut bound: Vec<Option<String>> = vec![None; n];
-        for i in 0..n {
-            if !must[i] {
-                continue;
-            }
-            let t = &prog.temps[i];
-            let meaning = |o: &Operand, bound: &[Option<String>]| -> Option<String> {
-                match o {
-                    Operand::Input(k) => match &inputs[*k] {
-                        InputRef::Local(s)
-                        | InputRef::ComputedLocal(s)
-                        | InputRef::CalledScalar(s) => Some(s.clone()),
-                        InputRef::Solved(s, j) => Some(format!("{s}{j}")),
-                        InputRef::Computed(_) => None,
-                    },
-                    Operand::Temp(j) => bound[*j].clone().filter(|s| !s.starts_with("t_")),
-                    Operand::Const(_) => None,
-                }
-            };
-            let want = match &t.op {
-                Op::Func(f, a) => {
-                    let p: std::borrow::Cow<'static, str> = match f {
-                        Func::Sin => "s".into(),
-                        Func::Cos => "c".into(),
-                        Func::Tan => "tan".into(),
-                        Func::Atan => "atan".into(),
-                        Func::Exp => "exp".into(),
-                        Func::Ln => "ln".into(),
-                        Func::Sqrt => "sqrt".into(),
-                        // The Stumpff function's usual name: `c2_s` for `c_2(s)`.
-                        Func::Stumpff(k) => format!("c{k}").into(),
-                    };
-                    meaning(a, &bound).map(|m| format!("{p}_{m}")).ok_or(p)
-                }
-                Op::Sqrt(a) => meaning(a, &bound)
-                    .map(|m| format!("sqrt_{m}"))
-                    .ok_or("sqrt".into()),
-                Op::Powi(a, k) => meaning(a, &bound)
-                    .map(|m| match k {
-                        2 => format!("{m}_sq"),
-                        3 => format!("{m}_cu"),
-                        k => format!("{m}_pow{k}"),
-                    })
-                    .ok_or("t".into()),
-                _ => Err("t".into()),
-            };
-            bound[i] = Some(match want {
-                Ok(name) if !scope.is_taken(&name) => scope.claim(&name),
-                Ok(_) => scope.claim_hashed("t", t.key),
-                Err(prefix) => scope.claim_hashed(&prefix, t.key),
-            });
-        }
+        let mut must = must_bind(prog);
+        inline_small(prog, &mut must);
+        let recip = reciprocals(prog, &inputs, scope);
+        let bound = bind_names(prog, &inputs, &must, scope);
         Printer {
             prog,
             inputs,
+            emitted: vec![false; bound.len()],
             bound,
-            emitted: vec![false; n],
             recip,
             exprs: RefCell::new(Vec::new()),
             spliced: Spliced::default(),
+            target,
         }
     }
 
@@ -398,7 +292,7 @@ impl<'a> Printer<'a> {
     /// A method receiver: an atom, with constants typed so the call resolves.
     fn receiver(&self, o: &Operand) -> Expr {
         if let Operand::Const(r) = o {
-            let lit = tree::lit(Literal::f64_suffixed(r.to_f64().abs()));
+            let lit = tree::lit(self.target.typed_literal(r.to_f64().abs()));
             return if r.is_negative() {
                 tree::paren(tree::neg(lit))
             } else {
@@ -473,6 +367,146 @@ impl<'a> Printer<'a> {
             }
             Op::Func(f, a) => (call(self.receiver(a), f.name(), None), Prec::Atom),
         }
+    }
+}
+
+/// The temps that need a `let`: atoms worth a name (`sin`, `sqrt`, `powf`), bases of powers
+/// (printed as products of their name) and temps used more than once.
+fn must_bind(prog: &Program) -> Vec<bool> {
+    let uses = prog.use_counts();
+    let mut must = vec![false; prog.temps.len()];
+    for (i, t) in prog.temps.iter().enumerate() {
+        match &t.op {
+            Op::Func(..) | Op::Sqrt(_) | Op::Pow(..) => must[i] = true,
+            _ => {}
+        }
+        if let Op::Powi(Operand::Temp(b), _) = &t.op {
+            must[*b] = true;
+        }
+        if uses[i] >= 2 {
+            must[i] = true;
+        }
+    }
+    must
+}
+
+/// Small multi-use expressions (a product or difference of two atoms) read better inlined, and
+/// cost nothing: the compiler's value numbering shares them again. Clears `must` for them.
+fn inline_small(prog: &Program, must: &mut [bool]) {
+    let n = prog.temps.len();
+    let mut is_base = vec![false; n];
+    for t in &prog.temps {
+        if let Op::Powi(Operand::Temp(b), _) = &t.op {
+            is_base[*b] = true;
+        }
+    }
+    let mut weight = vec![0u32; n];
+    for (i, t) in prog.temps.iter().enumerate() {
+        let w: u32 = 1 + t
+            .op
+            .operands()
+            .iter()
+            .map(|o| match o {
+                Operand::Temp(j) if !must[*j] => weight[*j],
+                _ => 0,
+            })
+            .sum::<u32>();
+        weight[i] = w;
+        let atom = matches!(t.op, Op::Func(..) | Op::Sqrt(_) | Op::Pow(..));
+        if must[i] && !atom && !is_base[i] && w <= 2 && t.op.operands().len() <= 2 {
+            must[i] = false;
+        }
+    }
+}
+
+/// Inputs divided by more than once, with the name of their hoisted reciprocal (`inv_m`), in
+/// input order.
+fn reciprocals(prog: &Program, inputs: &[InputRef], scope: &mut Scope) -> Vec<(usize, String)> {
+    let mut divisions: Vec<(usize, u32)> = Vec::new();
+    for t in &prog.temps {
+        if let Op::Div(_, Operand::Input(k)) = &t.op {
+            if matches!(inputs[*k], InputRef::Local(_)) {
+                match divisions.iter_mut().find(|(j, _)| j == k) {
+                    Some((_, c)) => *c += 1,
+                    None => divisions.push((*k, 1)),
+                }
+            }
+        }
+    }
+    divisions.sort();
+    divisions
+        .into_iter()
+        .filter(|&(_, c)| c >= 2)
+        .map(|(k, _)| {
+            let InputRef::Local(name) = &inputs[k] else {
+                unreachable!("filtered to locals")
+            };
+            (k, scope.claim(&format!("inv_{name}")))
+        })
+        .collect()
+}
+
+/// The `let` name of every temp `must` binds, claimed in schedule order: by meaning where the
+/// operation has one (`s_theta`, `sqrt_m`, `x_sq`), else by content hash (`t_3fa91c`).
+fn bind_names(
+    prog: &Program,
+    inputs: &[InputRef],
+    must: &[bool],
+    scope: &mut Scope,
+) -> Vec<Option<String>> {
+    let mut bound: Vec<Option<String>> = vec![None; prog.temps.len()];
+    for (i, t) in prog.temps.iter().enumerate() {
+        if !must[i] {
+            continue;
+        }
+        bound[i] = Some(match wanted_name(&t.op, inputs, &bound) {
+            Ok(name) if !scope.is_taken(&name) => scope.claim(&name),
+            Ok(_) => scope.claim_hashed("t", t.key),
+            Err(prefix) => scope.claim_hashed(&prefix, t.key),
+        });
+    }
+    bound
+}
+
+/// The name an operation's value means (`Ok`), or the prefix of its hashed name (`Err`).
+fn wanted_name(op: &Op, inputs: &[InputRef], bound: &[Option<String>]) -> Result<String, String> {
+    let meaning = |o: &Operand| -> Option<String> {
+        match o {
+            Operand::Input(k) => match &inputs[*k] {
+                InputRef::Local(s) | InputRef::ComputedLocal(s) | InputRef::CalledScalar(s) => {
+                    Some(s.clone())
+                }
+                InputRef::Solved(s, j) => Some(format!("{s}{j}")),
+                InputRef::Computed(_) => None,
+            },
+            Operand::Temp(j) => bound[*j].clone().filter(|s| !s.starts_with("t_")),
+            Operand::Const(_) => None,
+        }
+    };
+    match op {
+        Op::Func(f, a) => {
+            let p: String = match f {
+                Func::Sin => "s".into(),
+                Func::Cos => "c".into(),
+                Func::Tan => "tan".into(),
+                Func::Atan => "atan".into(),
+                Func::Exp => "exp".into(),
+                Func::Ln => "ln".into(),
+                Func::Sqrt => "sqrt".into(),
+                // The Stumpff function's usual name: `c2_s` for `c_2(s)`.
+                Func::Stumpff(k) => format!("c{k}"),
+            };
+            meaning(a).map(|m| format!("{p}_{m}")).ok_or(p)
+        }
+        Op::Sqrt(a) => meaning(a).map(|m| format!("sqrt_{m}")).ok_or("sqrt".into()),
+        Op::Powi(a, k) => meaning(a)
+            .map(|m| match k {
+                2 => format!("{m}_sq"),
+                3 => format!("{m}_cu"),
+                k => format!("{m}_pow{k}"),
+            })
+            .ok_or("t".into()),
+        _ => Err("t".into()),
     }
 }
 
@@ -695,7 +729,7 @@ mod tests {
             .map(|n| InputRef::Local(n.to_string()))
             .collect();
         let mut scope = Scope::new(crate::block::RESERVED);
-        let mut p = Printer::new(cx, &prog, refs, &mut scope);
+        let mut p = Printer::new(cx, &prog, refs, &mut scope, Target::SIMULATION);
         let mut out = Vec::new();
         p.emit_needed(&prog.outputs, &mut out);
         let outs: Vec<TokenStream> = prog.outputs.iter().map(|o| p.operand(o).0).collect();

@@ -2,6 +2,8 @@
 //! cannot call `nhpid_runtime::generated`), written once: each is compiled here under test and
 //! printed from the same tokens, so what the tests check is what a controller contains.
 
+use proc_macro2::{Group, Ident, TokenStream, TokenTree};
+
 /// Defines the functions twice from one text: `pub(crate) const $source: &str` (their source,
 /// printed into a controller) and, under test, the functions themselves in `$module`.
 macro_rules! helper_source {
@@ -16,9 +18,31 @@ macro_rules! helper_source {
     };
 }
 
+/// A helper's source as a controller in `real` prints it: the helpers are written (and tested)
+/// in `f64`, and every `f64` type of theirs becomes `real` (`f64::EPSILON` → `f32::EPSILON`).
+/// They hold no typed literal.
+pub(crate) fn tokens(source: &str, real: &Ident) -> TokenStream {
+    let tokens: TokenStream = source.parse().expect("the helpers' source is valid tokens");
+    retyped(tokens, real)
+}
+
+fn retyped(tokens: TokenStream, real: &Ident) -> TokenStream {
+    tokens
+        .into_iter()
+        .map(|t| match t {
+            TokenTree::Ident(i) if i == "f64" => TokenTree::Ident(real.clone()),
+            TokenTree::Group(g) => {
+                let mut inner = Group::new(g.delimiter(), retyped(g.stream(), real));
+                inner.set_span(g.span());
+                TokenTree::Group(inner)
+            }
+            other => other,
+        })
+        .collect()
+}
+
 // The operations are `nhpid_sym::stumpff`'s, in order (a test checks the two agree bit for bit).
-// In the controller `sqrt`, `sin`, `sinh`, … resolve to `nalgebra::ComplexField` (libm), and
-// the `f32` retyping turns `f64` and `f64::EPSILON` into `f32`'s.
+// In the controller `sqrt`, `sin`, `sinh`, … resolve to `nalgebra::ComplexField` (libm).
 helper_source! {
     STUMPFF in compiled,
     /// The Stumpff function `c_k(s) = Σ_j (−s)^j/(2j + k)!`: `c_1(w·w) = sin|w|/|w|`,
@@ -205,12 +229,14 @@ mod tests {
         let tokens: proc_macro2::TokenStream = STUMPFF.parse().expect("valid tokens");
         let item: syn::ItemFn = syn::parse2(tokens).expect("one function");
         assert_eq!(item.sig.ident, "stumpff");
-        let single = crate::retype::Retype {
-            single_precision: true,
-            control_error: true,
-        }
-        .apply(STUMPFF);
+        let f32 = crate::expr::ident("f32");
+        let single = super::tokens(STUMPFF, &f32).to_string();
         assert!(!single.contains("f64"), "{single}");
+        let double = super::tokens(STUMPFF, &crate::expr::ident("f64"));
+        assert_eq!(
+            double.to_string(),
+            STUMPFF.parse::<TokenStream>().unwrap().to_string()
+        );
         // Laid out by the printer like the rest of a controller (it prints some statements,
         // `while` loops for one, as raw tokens).
         let tokens: proc_macro2::TokenStream = STUMPFF.parse().unwrap();
@@ -220,6 +246,11 @@ mod tests {
             "{printed}"
         );
         assert!(printed.lines().all(|l| l.len() <= 100), "{printed}");
-        assert!(single.contains("f32::EPSILON"), "{single}");
+        assert!(single.contains("f32 :: EPSILON"), "{single}");
+        let saturation = super::tokens(SATURATION, &f32).to_string();
+        assert!(
+            saturation.contains("c : & [f32]") && !saturation.contains("f64"),
+            "{saturation}"
+        );
     }
 }

@@ -37,10 +37,10 @@ mod layout;
 mod names;
 mod parallel;
 mod print;
-mod retype;
 mod shipped;
 mod splice;
 mod system;
+mod target;
 
 pub use controller::{
     ControllerOptions, Float, NALGEBRA_REQUIREMENT, SHIPPED_CONTROLLERS, generate_controller,

@@ -59,50 +59,20 @@ fn impl_fn(f: syn::ImplItemFn) -> String {
     out
 }
 
-/// [`to_source`] for another target (the standalone controller): `retype` is applied to the
-/// tokens and to the methods *before* layout, so every line is laid out at its final width (the
-/// error type's name is one character longer than the simulator's).
-pub fn to_source_retyped(
-    tokens: TokenStream,
-    methods: &[&str],
-    spec_label: &str,
-    retype: crate::retype::Retype,
-) -> String {
-    let tokens: TokenStream = retype
-        .apply(&tokens.to_string())
-        .parse()
-        .expect("retyping keeps the tokens valid");
-    let methods: Vec<String> = methods
-        .iter()
-        .map(|m| relayout_method(&retype.apply(m)))
-        .collect();
-    let methods: Vec<&str> = methods.iter().map(String::as_str).collect();
-    let command = if retype.single_precision {
-        "nhpid generate --controller --float f32"
-    } else {
-        "nhpid generate --controller"
-    };
-    to_source_by(tokens, &methods, spec_label, command)
-}
-
-/// A method's text (from [`method_text`], still holding the comment and blank-line markers)
-/// printed again, after a textual rewrite that may have changed the width of its lines.
-fn relayout_method(text: &str) -> String {
-    if cfg!(feature = "bench-unformatted") {
-        return text.to_string();
-    }
-    let f: syn::ImplItemFn = syn::parse_str(text).expect("a printed method parses back");
-    impl_fn(f)
-}
-
 /// Formats generated tokens as a file, the methods (placeholders `__nhpid_block!(i);` in the
 /// tokens) from their separately printed `methods`.
 pub fn to_source(tokens: TokenStream, methods: &[&str], spec_label: &str) -> String {
-    to_source_by(tokens, methods, spec_label, SIMULATION_COMMAND)
+    to_source_for(tokens, methods, spec_label, SIMULATION_COMMAND)
 }
 
-/// [`to_source`] with the header naming `command`.
-fn to_source_by(tokens: TokenStream, methods: &[&str], spec_label: &str, command: &str) -> String {
+/// [`to_source`] with the header naming `command` (the standalone controller's, with its
+/// flags).
+pub fn to_source_for(
+    tokens: TokenStream,
+    methods: &[&str],
+    spec_label: &str,
+    command: &str,
+) -> String {
     if cfg!(feature = "bench-unformatted") {
         return unformatted(tokens, methods, spec_label, command);
     }
@@ -232,44 +202,7 @@ fn unescape(s: &str) -> String {
 
 #[cfg(test)]
 mod tests {
-    use crate::retype::Retype;
     use quote::quote;
-
-    const CONTROLLER: Retype = Retype {
-        single_precision: true,
-        control_error: true,
-    };
-
-    /// A method with `SystemError` in its signature, its name padded by `pad` characters.
-    fn method(pad: usize, error: &str) -> proc_macro2::TokenStream {
-        let name = quote::format_ident!("controller_step{}", "_".repeat(pad));
-        let error = quote::format_ident!("{error}");
-        quote! {
-            pub fn #name(&self, q: &[f64; 3]) -> Result<[f64; 3], #error> {
-                Err(#error::Singular { what: "kkt" })
-            }
-        }
-    }
-
-    /// `ControlError` is one character longer than `SystemError`: retyping the printed text
-    /// would leave a line laid out for the shorter name; retyping before layout gives what
-    /// printing the retyped method directly gives, at every width around the margin.
-    #[test]
-    fn retyping_happens_before_layout() {
-        let mut crossed_the_margin = false;
-        for pad in 0..40 {
-            let printed = super::method_text(method(pad, "SystemError"), Default::default());
-            let retyped = super::relayout_method(&CONTROLLER.apply(&printed));
-            let direct = super::method_text(method(pad, "ControlError"), Default::default())
-                .replace("f64", "f32");
-            assert_eq!(retyped, direct, "pad {pad}");
-            crossed_the_margin |= CONTROLLER.apply(&printed) != retyped;
-        }
-        assert!(
-            crossed_the_margin,
-            "no width where the longer name relayouts"
-        );
-    }
 
     /// Standard macros are laid out as the expressions they hold (prettyplease's `verbatim`):
     /// without it, `vec!`'s tokens print as `vec![1.0, - 0.1]` and a `vec!` of structs as one

@@ -10,6 +10,7 @@ use crate::expr::{float_lit, ident};
 use crate::generate::Threads;
 use crate::layout::{StructParts, SystemNames};
 use crate::parallel::parallel_map;
+use crate::target::Target;
 use nhpid_model::{Block, BlockKind, Model, Step};
 use nhpid_sym::SymError;
 use proc_macro2::{Literal, TokenStream};
@@ -69,7 +70,8 @@ impl<'a> SystemEmitter<'a> {
             .filter(|&&k| k != BlockKind::Christoffel)
             .filter_map(|&k| model.block(k))
             .collect();
-        let emit = |b: &&Block| emit_block(model, &names, b).map(|c| (b.kind, c));
+        let emit =
+            |b: &&Block| emit_block(model, &names, b, Target::SIMULATION).map(|c| (b.kind, c));
         let blocks: Vec<(BlockKind, BlockCode)> = match threads {
             Threads::One => emitted.iter().map(emit).collect::<Result<_, _>>()?,
             Threads::Available => parallel_map(&emitted, emit)
@@ -321,20 +323,77 @@ impl<'a> SystemEmitter<'a> {
     /// Phase 3: the `System` impl, slices in and out around the typed block methods.
     pub fn system_impl(&self) -> TokenStream {
         let ty = self.ty();
-        let nl = self.dim();
+        // A tracking system's blocks take the time last.
+        let t_ = if self.model.tracking().is_some() {
+            quote!(, t)
+        } else {
+            quote!()
+        };
+        let params = self.params_methods();
+        let rhs_methods = self.rhs_methods(&t_);
+        let observe = self.observe_method(&t_);
+        let lyapunov_methods = self.lyapunov_methods(&t_);
+        let constraint_apply = self.constraint_apply();
+        let potential = self.potential_method();
+        quote! {
+            impl System for #ty {
+                #params
+
+                #rhs_methods
+
+                #observe
+
+                #lyapunov_methods
+
+                #constraint_apply
+
+                #potential
+            }
+        }
+    }
+
+    /// `System::name`, `layout`, the parameters and the disturbance.
+    fn params_methods(&self) -> TokenStream {
         let name_str = &self.names.type_name;
         let (_, all_values) = self.names.all_params();
+        let (names, fields) = self.names.settable();
         let set_param = if self.names.params_fixed() {
-            let (names, fields) = self.names.settable();
             quote!(set_param(&[#(#names),*], [#(&mut #fields),*], &Self::FIXED_PARAMS, name, value))
         } else {
-            let (_, fields) = self.names.settable();
             quote!(set_param(&Self::PARAMS, [#(&mut #fields),*], &[], name, value))
         };
+        quote! {
+            fn name(&self) -> &str {
+                #name_str
+            }
+
+            fn layout(&self) -> &Layout {
+                static LAYOUT: LazyLock<Layout> = LazyLock::new(state_layout);
+                &LAYOUT
+            }
+
+            fn params(&self) -> Vec<(String, f64)> {
+                params(&Self::PARAMS, [#(#all_values),*])
+            }
+
+            fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
+                #set_param
+            }
+
+            fn disturbance(&self) -> Vec<f64> {
+                self.disturbance.to_vec()
+            }
+
+            fn set_disturbance(&mut self, frame_index: usize, value: f64) {
+                self.disturbance[frame_index] = value;
+            }
+        }
+    }
+
+    /// `System::rhs` (and `rhs_at` and `reference` for a tracking system: the time-free
+    /// method is the one at `t = 0`, the trait's documented convention).
+    fn rhs_methods(&self, t_: &TokenStream) -> TokenStream {
         let (q_, v_, z_) = (quote!(fixed(q)?), quote!(fixed(v)?), quote!(fixed(z)?));
-        let tracking = self.model.tracking().is_some();
-        // a tracking system's blocks take the time last
-        let t_ = if tracking { quote!(, t) } else { quote!() };
         let rhs = if self.fallible(BlockKind::Rhs) {
             // The block checked its results.
             quote! {
@@ -349,7 +408,29 @@ impl<'a> SystemEmitter<'a> {
                 copy_checked(v_dot_.as_slice(), z_dot_.as_slice(), v_dot, z_dot)
             }
         };
-        let observe = self.observe_method(&t_);
+        if t_.is_empty() {
+            return quote! {
+                fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
+                    #rhs
+                }
+            };
+        }
+        let r = self.reference_method();
+        quote! {
+            fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
+                self.rhs_at(0.0, q, v, z, v_dot, z_dot)
+            }
+
+            fn rhs_at(&self, t: f64, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
+                #rhs
+            }
+
+            #r
+        }
+    }
+
+    /// `System::lyapunov` (and `lyapunov_at` for a tracking system).
+    fn lyapunov_methods(&self, t_: &TokenStream) -> TokenStream {
         let lyap_try = self.try_(BlockKind::Lyapunov);
         let lyap_check = if self.fallible(BlockKind::Lyapunov) {
             quote!()
@@ -357,97 +438,39 @@ impl<'a> SystemEmitter<'a> {
             quote!(finite("lyapunov", &[&[w]])?;)
         };
         let lyapunov = quote! {
-            let w = Self::lyapunov(self, #q_, #v_, #z_, c #t_) #lyap_try;
+            let w = Self::lyapunov(self, fixed(q)?, fixed(v)?, fixed(z)?, c #t_) #lyap_try;
             #lyap_check
             Ok(w)
         };
-        let (rhs_methods, lyapunov_methods) = if tracking {
-            // the time-free methods are those at t = 0 (the trait's documented convention)
-            let r = self.reference_method();
-            (
-                quote! {
-                    fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
-                        self.rhs_at(0.0, q, v, z, v_dot, z_dot)
-                    }
-
-                    fn rhs_at(&self, t: f64, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
-                        #rhs
-                    }
-
-                    #r
-                },
-                quote! {
-                    fn lyapunov(&self, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
-                        self.lyapunov_at(0.0, q, v, z, c)
-                    }
-
-                    fn lyapunov_at(&self, t: f64, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
-                        #lyapunov
-                    }
-                },
-            )
-        } else {
-            (
-                quote! {
-                    fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
-                        #rhs
-                    }
-                },
-                quote! {
-                    fn lyapunov(&self, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
-                        #lyapunov
-                    }
-                },
-            )
-        };
-        let constraint_apply = self.constraint_apply();
-        let potential = if self.model.system().potential.is_some() {
-            quote! {
-                fn potential_energy(&self, q: &[f64]) -> Result<f64, SystemError> {
-                    let (_, potential) = Self::energy(self, fixed(q)?, &[0.0; #nl]);
-                    finite("energy", &[&[potential]])?;
-                    Ok(potential)
+        if t_.is_empty() {
+            return quote! {
+                fn lyapunov(&self, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
+                    #lyapunov
                 }
-            }
-        } else {
-            quote!()
-        };
+            };
+        }
         quote! {
-            impl System for #ty {
-                fn name(&self) -> &str {
-                    #name_str
-                }
+            fn lyapunov(&self, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
+                self.lyapunov_at(0.0, q, v, z, c)
+            }
 
-                fn layout(&self) -> &Layout {
-                    static LAYOUT: LazyLock<Layout> = LazyLock::new(state_layout);
-                    &LAYOUT
-                }
+            fn lyapunov_at(&self, t: f64, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
+                #lyapunov
+            }
+        }
+    }
 
-                fn params(&self) -> Vec<(String, f64)> {
-                    params(&Self::PARAMS, [#(#all_values),*])
-                }
-
-                fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
-                    #set_param
-                }
-
-                fn disturbance(&self) -> Vec<f64> {
-                    self.disturbance.to_vec()
-                }
-
-                fn set_disturbance(&mut self, frame_index: usize, value: f64) {
-                    self.disturbance[frame_index] = value;
-                }
-
-                #rhs_methods
-
-                #observe
-
-                #lyapunov_methods
-
-                #constraint_apply
-
-                #potential
+    /// `System::potential_energy`, when the spec has a potential.
+    fn potential_method(&self) -> TokenStream {
+        if self.model.system().potential.is_none() {
+            return quote!();
+        }
+        let nl = self.dim();
+        quote! {
+            fn potential_energy(&self, q: &[f64]) -> Result<f64, SystemError> {
+                let (_, potential) = Self::energy(self, fixed(q)?, &[0.0; #nl]);
+                finite("energy", &[&[potential]])?;
+                Ok(potential)
             }
         }
     }

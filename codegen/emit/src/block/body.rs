@@ -8,6 +8,7 @@ use super::collect::callee_of;
 use super::naming::Naming;
 use super::{blank, comment, param_name};
 use crate::expr::{Printer, ident, tree};
+use crate::target::Target;
 use nhpid_model::{Block, BlockKind, FactorId, MatrixId, Model, Output, Step};
 use nhpid_sym::{HashMap, Id, Operand};
 use proc_macro2::{Literal, TokenStream};
@@ -162,7 +163,8 @@ impl<'p, 'a> Body<'p, 'a> {
         let name = ident(name);
         self.statements.push(blank());
         self.statements.push(comment(&format!(
-            "The {what} matrix, LU-factorised (singular: `SystemError::Singular`)."
+            "The {what} matrix, LU-factorised (singular: `{}::Singular`).",
+            self.printer.target.error_name()
         )));
         let m = self.printer.place(tree::rows(entries, dim));
         self.statements.push(quote!(let #name = lu(#m, #what)?;));
@@ -254,7 +256,7 @@ impl<'p, 'a> Body<'p, 'a> {
             } else {
                 quote!(#id.as_slice())
             });
-            tys.push(shape_ty(o));
+            tys.push(shape_ty(o, self.printer.target));
             ids.push(id);
         }
         let single = self.block.outputs.len() == 1;
@@ -299,15 +301,16 @@ fn output_value(o: &Output, mut es: Vec<Expr>) -> Expr {
 }
 
 /// The Rust type of one output.
-pub fn shape_ty(o: &Output) -> TokenStream {
+pub fn shape_ty(o: &Output, target: Target) -> TokenStream {
     let (r, c) = (
         Literal::usize_unsuffixed(o.rows),
         Literal::usize_unsuffixed(o.cols),
     );
+    let real = target.real();
     match (o.rows, o.cols) {
-        _ if o.scalar => quote!(f64),
-        (_, 1) => quote!(SVector<f64, #r>),
-        _ => quote!(SMatrix<f64, #r, #c>),
+        _ if o.scalar => quote!(#real),
+        (_, 1) => quote!(SVector<#real, #r>),
+        _ => quote!(SMatrix<#real, #r, #c>),
     }
 }
 
@@ -391,7 +394,13 @@ mod tests {
         let prog = m.program(kind).unwrap().unwrap();
         let c = Collected::new(&m, b, prog);
         let mut naming = Naming::new(&m, &names, b, &c);
-        let printer = Printer::new(m.ctx(), prog, naming.refs.clone(), &mut naming.scope);
+        let printer = Printer::new(
+            m.ctx(),
+            prog,
+            naming.refs.clone(),
+            &mut naming.scope,
+            Target::SIMULATION,
+        );
         let mut body = Body::new(&m, b, printer, &naming);
         body.steps(&naming);
         let r = body.outputs(&mut naming);
@@ -438,7 +447,13 @@ mod tests {
         let prog = m.program(BlockKind::Rhs).unwrap().unwrap();
         let c = Collected::new(&m, b, prog);
         let mut naming = Naming::new(&m, &names, b, &c);
-        let printer = Printer::new(m.ctx(), prog, naming.refs.clone(), &mut naming.scope);
+        let printer = Printer::new(
+            m.ctx(),
+            prog,
+            naming.refs.clone(),
+            &mut naming.scope,
+            Target::SIMULATION,
+        );
         let mut body = Body::new(&m, b, printer, &naming);
         body.steps(&naming);
         let text: Vec<String> = body.statements.iter().map(|s| s.to_string()).collect();

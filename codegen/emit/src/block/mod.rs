@@ -21,6 +21,7 @@ mod signature;
 
 use crate::expr::Printer;
 use crate::layout::SystemNames;
+use crate::target::Target;
 use nhpid_model::{Block, InputGroup, Model, SolveCost};
 #[cfg(test)]
 use nhpid_sym::Program;
@@ -116,6 +117,7 @@ pub fn emit_block(
     model: &Model,
     names: &SystemNames,
     block: &Block,
+    target: Target,
 ) -> Result<BlockCode, SymError> {
     let prog = model
         .program(block.kind)
@@ -127,15 +129,21 @@ pub fn emit_block(
     );
     let collected = collect::Collected::new(model, block, prog);
     let mut naming = naming::Naming::new(model, names, block, &collected);
-    let printer = Printer::new(model.ctx(), prog, naming.refs.clone(), &mut naming.scope);
+    let printer = Printer::new(
+        model.ctx(),
+        prog,
+        naming.refs.clone(),
+        &mut naming.scope,
+        target,
+    );
     let mut body = body::Body::new(model, block, printer, &naming);
     body.steps(&naming);
     let returned = body.outputs(&mut naming);
     let fallible = body.fallible;
     let flops = prog.flops();
     let solve = block.solve_cost();
-    let docs = signature::doc(model, block, &flops, &solve, fallible);
-    let params = signature::parameters(model, block, &naming);
+    let docs = signature::doc(model, block, &flops, &solve, fallible, target);
+    let params = signature::parameters(model, block, &naming, target);
     let tokens = signature::method(
         block,
         docs,
@@ -143,6 +151,7 @@ pub fn emit_block(
         returned.ty,
         fallible,
         &body.statements,
+        target,
     );
     Ok(BlockCode {
         text: crate::print::method_text(tokens, body.printer.take_spliced()),

@@ -4,6 +4,7 @@ use super::collect::callee_of;
 use super::naming::Naming;
 use super::{doc_lines, flops_text, param_name};
 use crate::expr::ident;
+use crate::target::Target;
 use nhpid_model::{Block, InputGroup, Model, SolveCost};
 use nhpid_sym::FlopCount;
 use proc_macro2::{Literal, TokenStream};
@@ -11,7 +12,12 @@ use quote::quote;
 
 /// The parameters of `block`'s method: one per input group that has a parameter, `_`-prefixed
 /// when the body reads it not (groups a called block reads are passed on, so they count).
-pub fn parameters(model: &Model, block: &Block, naming: &Naming) -> Vec<TokenStream> {
+pub fn parameters(
+    model: &Model,
+    block: &Block,
+    naming: &Naming,
+    target: Target,
+) -> Vec<TokenStream> {
     let mut used = naming.group_used.clone();
     for kind in block.callees() {
         for &g in &callee_of(model, kind).inputs {
@@ -19,6 +25,11 @@ pub fn parameters(model: &Model, block: &Block, naming: &Naming) -> Vec<TokenStr
         }
     }
     let n = model.dim();
+    let real = target.real();
+    let array = |len: usize| {
+        let l = Literal::usize_unsuffixed(len);
+        quote!(&[#real; #l])
+    };
     block
         .inputs
         .iter()
@@ -27,7 +38,7 @@ pub fn parameters(model: &Model, block: &Block, naming: &Naming) -> Vec<TokenStr
             let ty = match g {
                 InputGroup::Config => array(model.syms().config.len()),
                 InputGroup::Lyapunov => quote!(&LyapunovConstants),
-                InputGroup::SamplePeriod | InputGroup::Time => quote!(f64),
+                InputGroup::SamplePeriod | InputGroup::Time => quote!(#real),
                 InputGroup::Actuators => array(model.syms().actuators.len()),
                 _ => array(n),
             };
@@ -48,6 +59,7 @@ pub fn doc(
     flops: &FlopCount,
     solve: &SolveCost,
     fallible: bool,
+    target: Target,
 ) -> TokenStream {
     let mut doc: Vec<String> = vec![block.kind.doc().to_string(), String::new()];
     let outs: Vec<String> = block
@@ -73,13 +85,15 @@ pub fn doc(
     }
     doc.push(format!("Cost: {cost}."));
     if fallible {
+        let error = target.error_name();
         doc.extend([
             String::new(),
             "# Errors".into(),
             String::new(),
-            "`SystemError::Singular` when a factorised matrix is singular, \
-             `SystemError::NonFinite` when a result is not finite."
-                .into(),
+            format!(
+                "`{error}::Singular` when a factorised matrix is singular, \
+                 `{error}::NonFinite` when a result is not finite."
+            ),
         ]);
     }
     doc_lines(&doc)
@@ -93,9 +107,11 @@ pub fn method(
     ty: TokenStream,
     fallible: bool,
     body: &[TokenStream],
+    target: Target,
 ) -> TokenStream {
+    let error = target.error();
     let ty = if fallible {
-        quote!(Result<#ty, SystemError>)
+        quote!(Result<#ty, #error>)
     } else {
         ty
     };
@@ -125,11 +141,6 @@ fn shape_text(o: &nhpid_model::Output) -> String {
     }
 }
 
-fn array(n: usize) -> TokenStream {
-    let l = Literal::usize_unsuffixed(n);
-    quote!(&[f64; #l])
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -144,7 +155,7 @@ mod tests {
         let b = m.block(kind).unwrap();
         let c = Collected::new(&m, b, m.program(kind).unwrap().unwrap());
         let naming = Naming::new(&m, &names, b, &c);
-        parameters(&m, b, &naming)
+        parameters(&m, b, &naming, Target::SIMULATION)
             .iter()
             .map(|p| p.to_string())
             .collect()
@@ -154,6 +165,22 @@ mod tests {
     fn unread_parameters_are_underscored() {
         assert_eq!(params("unicycle", BlockKind::Metric), ["_q : & [f64 ; 3]"]);
         assert_eq!(params("unicycle", BlockKind::Morse), ["q : & [f64 ; 3]"]);
+    }
+
+    #[test]
+    fn parameters_take_the_target_scalar() {
+        let m = model("unicycle");
+        let names = SystemNames::new(&m);
+        let b = m.block(BlockKind::ControllerStep).unwrap();
+        let c = Collected::new(&m, b, m.program(b.kind).unwrap().unwrap());
+        let naming = Naming::new(&m, &names, b, &c);
+        let single = Target::controller(crate::controller::Float::F32);
+        let p: Vec<String> = parameters(&m, b, &naming, single)
+            .iter()
+            .map(|p| p.to_string())
+            .collect();
+        assert_eq!(p[0], "q : & [f32 ; 3]");
+        assert_eq!(p.last().unwrap(), "h : f32");
     }
 
     #[test]
@@ -172,8 +199,15 @@ mod tests {
         let m = model("ntrailer/ntrailer_1");
         let b = m.block(BlockKind::LyapunovRate).unwrap();
         let p = m.program(b.kind).unwrap().unwrap();
-        let d = doc(&m, b, &p.flops(), &b.solve_cost(), true).to_string();
+        let d = doc(&m, b, &p.flops(), &b.solve_cost(), true, Target::SIMULATION).to_string();
         assert!(d.contains("Cost: "), "{d}");
+        assert!(d.contains("`SystemError::Singular`"), "{d}");
+        let single = Target::controller(crate::controller::Float::F32);
+        let c = doc(&m, b, &p.flops(), &b.solve_cost(), true, single).to_string();
+        assert!(
+            c.contains("`ControlError::Singular`") && !c.contains("SystemError"),
+            "{c}"
+        );
         assert!(d.contains("calls `rhs` ("), "{d}");
         assert!(d.contains("# Errors"), "{d}");
         let d = doc(
@@ -182,6 +216,7 @@ mod tests {
             &p.flops(),
             &b.solve_cost(),
             false,
+            Target::SIMULATION,
         );
         assert!(!d.to_string().contains("# Errors"));
         assert!(d.to_string().contains("Returns `V` (scalar)."), "{d}");
