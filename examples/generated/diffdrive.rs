@@ -332,7 +332,7 @@ pub mod diff_drive {
             let (s_theta, c_theta) = theta.sin_cos();
             let t_869ca7 = x * s_theta - y * c_theta;
             SVector::from([
-                -(kp * (x - s_theta * t_869ca7) + m * (ki * z_dx + kd * dx)),
+                -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + ki * z_dx)),
                 -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + ki * z_dy)),
                 -(j * (kd * dtheta + ki * z_dtheta) + kp * s_theta),
             ])
@@ -361,10 +361,10 @@ pub mod diff_drive {
 
             let (s_theta, c_theta) = theta.sin_cos();
             let t_e21559 = (x * s_theta - y * c_theta) * inv_m
-                + dtheta * (z_dy * s_theta + z_dx * c_theta);
+                + dtheta * (z_dx * c_theta + z_dy * s_theta);
             SVector::from([
                 x * inv_m - s_theta * t_e21559,
-                c_theta * t_e21559 + y * inv_m,
+                y * inv_m + c_theta * t_e21559,
                 s_theta / j,
             ])
         }
@@ -413,17 +413,17 @@ pub mod diff_drive {
             let inv_j = 1.0 / j;
 
             let vdot_g_0 = (d_dx - kp * x) * inv_m - (kd * dx + ki * z_dx);
-            let vdot_g_1 = (d_dy - kp * y) * inv_m - (ki * z_dy + kd * dy);
+            let vdot_g_1 = (d_dy - kp * y) * inv_m - (kd * dy + ki * z_dy);
             let (s_theta, c_theta) = theta.sin_cos();
             let vdot_g_2 = (d_dtheta - kp * s_theta) * inv_j
                 - (kd * dtheta + ki * z_dtheta);
             let zdot_g_0 = x * inv_m;
             let zdot_g_1 = y * inv_m;
             let zdot_g_2 = s_theta * inv_j;
-            let t_2274db = vdot_g_0 * s_theta + dtheta * (dx * c_theta + dy * s_theta)
+            let t_2274db = dtheta * (dx * c_theta + dy * s_theta) + vdot_g_0 * s_theta
                 - vdot_g_1 * c_theta;
-            let t_48157d = zdot_g_0 * s_theta
-                + dtheta * (z_dy * s_theta + z_dx * c_theta) - zdot_g_1 * c_theta;
+            let t_48157d = dtheta * (z_dx * c_theta + z_dy * s_theta)
+                + zdot_g_0 * s_theta - zdot_g_1 * c_theta;
             let v_dot = SVector::from([
                 vdot_g_0 - s_theta * t_2274db,
                 vdot_g_1 + c_theta * t_2274db,
@@ -449,7 +449,7 @@ pub mod diff_drive {
             let m = self.m;
             let j = self.j;
 
-            let kinetic = 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta));
+            let kinetic = 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -501,16 +501,16 @@ pub mod diff_drive {
             let (_, p_dstar_d_v) = self.projected_gradient(q);
             let c_theta = theta.cos();
             kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
-                + w_sigma
-                    * (p_dstar_d_v[2] * z_dtheta + p_dstar_d_v[1] * z_dy
-                        + p_dstar_d_v[0] * z_dx)
+                + w_beta * (m * (dx * z_dx + dy * z_dy) + j * dtheta * z_dtheta)
+                + 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta))
                 + w_alpha
-                    * (p_dstar_d_v[2] * dtheta + p_dstar_d_v[1] * dy
-                        + p_dstar_d_v[0] * dx)
-                + 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta))
-                + w_beta * (j * dtheta * z_dtheta + m * (dy * z_dy + dx * z_dx))
+                    * (p_dstar_d_v[0] * dx + p_dstar_d_v[1] * dy
+                        + p_dstar_d_v[2] * dtheta)
                 + 0.5 * w_gamma
                     * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta))
+                + w_sigma
+                    * (p_dstar_d_v[0] * z_dx + p_dstar_d_v[1] * z_dy
+                        + p_dstar_d_v[2] * z_dtheta)
         }
 
         /// The exact time derivative `dW/dt` of the Lyapunov function along the closed loop (eq. `wdot`), with `W` itself.
@@ -547,45 +547,44 @@ pub mod diff_drive {
             let (v_dot, z_dot) = self.rhs(q, v, z);
             let (s_theta, c_theta) = theta.sin_cos();
             let t_869ca7 = x * s_theta - y * c_theta;
-            let t_726031 = y * s_theta + x * c_theta;
-            let t_8ac7ef = -(c_theta * t_869ca7 + s_theta * t_726031);
+            let t_726031 = x * c_theta + y * s_theta;
+            let t_8ac7ef = -(s_theta * t_726031 + c_theta * t_869ca7);
             let t_8ec03b = c_theta * t_726031 - s_theta * t_869ca7;
             let t_d481e3 = inv_m - s_theta * s_theta * inv_m;
             let t_b1c123 = inv_m - c_theta * c_theta * inv_m;
-            let w_dot = v_dot[2] * (j * (dtheta + w_beta * z_dtheta) + w_alpha * s_theta)
+            let w_dot = dx
+                * (kp * x + w_alpha * (m * dx * t_d481e3 + dy * s_theta * c_theta)
+                    + w_sigma * (m * z_dx * t_d481e3 + z_dy * s_theta * c_theta))
+                + v_dot[0]
+                    * (w_alpha * (x - s_theta * t_869ca7) + m * (dx + w_beta * z_dx))
                 + z_dot[0]
                     * (w_sigma * (x - s_theta * t_869ca7)
                         + m * (dx * w_beta + w_gamma * z_dx))
-                + z_dot[2]
-                    * (j * (w_gamma * z_dtheta + dtheta * w_beta) + w_sigma * s_theta)
+                + dy
+                    * (kp * y + w_alpha * (dx * s_theta * c_theta + m * dy * t_b1c123)
+                        + w_sigma * (z_dx * s_theta * c_theta + m * z_dy * t_b1c123))
                 + v_dot[1]
                     * (w_alpha * (y + c_theta * t_869ca7) + m * (dy + w_beta * z_dy))
-                + v_dot[0]
-                    * (w_alpha * (x - s_theta * t_869ca7) + m * (dx + w_beta * z_dx))
-                + dtheta
-                    * (w_sigma * (z_dx * t_8ac7ef + z_dy * t_8ec03b + z_dtheta * c_theta)
-                        + w_alpha * (dy * t_8ec03b + dx * t_8ac7ef + dtheta * c_theta)
-                        + kp * s_theta)
                 + z_dot[1]
-                    * (m * (dy * w_beta + w_gamma * z_dy)
-                        + w_sigma * (y + c_theta * t_869ca7))
-                + dx
-                    * (w_sigma * (z_dy * s_theta * c_theta + m * z_dx * t_d481e3)
-                        + w_alpha * (m * dx * t_d481e3 + dy * s_theta * c_theta)
-                        + kp * x)
-                + dy
-                    * (kp * y
-                        + w_sigma * (m * z_dy * t_b1c123 + z_dx * s_theta * c_theta)
-                        + w_alpha * (m * dy * t_b1c123 + dx * s_theta * c_theta));
-            let w = kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
-                + w_alpha
-                    * (dtheta * s_theta + dx * (x - s_theta * t_869ca7)
-                        + dy * (y + c_theta * t_869ca7))
-                + 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta))
-                + w_beta * (j * dtheta * z_dtheta + m * (dy * z_dy + dx * z_dx))
+                    * (w_sigma * (y + c_theta * t_869ca7)
+                        + m * (dy * w_beta + w_gamma * z_dy))
+                + dtheta
+                    * (w_alpha * (dx * t_8ac7ef + dy * t_8ec03b + dtheta * c_theta)
+                        + w_sigma
+                            * (z_dx * t_8ac7ef + z_dy * t_8ec03b + z_dtheta * c_theta)
+                        + kp * s_theta)
+                + v_dot[2] * (j * (dtheta + w_beta * z_dtheta) + w_alpha * s_theta)
+                + z_dot[2]
+                    * (j * (dtheta * w_beta + w_gamma * z_dtheta) + w_sigma * s_theta);
+            let w = w_alpha
+                * (dx * (x - s_theta * t_869ca7) + dy * (y + c_theta * t_869ca7)
+                    + dtheta * s_theta)
                 + w_sigma
-                    * (z_dx * (x - s_theta * t_869ca7) + z_dtheta * s_theta
-                        + z_dy * (y + c_theta * t_869ca7))
+                    * (z_dx * (x - s_theta * t_869ca7) + z_dy * (y + c_theta * t_869ca7)
+                        + z_dtheta * s_theta)
+                + kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
+                + w_beta * (m * (dx * z_dx + dy * z_dy) + j * dtheta * z_dtheta)
+                + 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta))
                 + 0.5 * w_gamma
                     * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta));
             (w_dot, w)
@@ -617,7 +616,7 @@ pub mod diff_drive {
             let gamma_2 = self.pid(q, v, z);
             let (s_theta, c_theta) = theta.sin_cos();
             let v_2 = 1.0 + 0.5 * (x * x + y * y) - c_theta;
-            let kinetic = 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta));
+            let kinetic = 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta));
             let gamma_3 = SVector::from([gamma_2[0], gamma_2[1], gamma_2[2]]);
             let av = SVector::from([dx * s_theta - dy * c_theta]);
             let az = SVector::from([z_dx * s_theta - z_dy * c_theta]);
@@ -656,14 +655,14 @@ pub mod diff_drive {
             let inv_r = 1.0 / r;
 
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_86e475 = d_dx + gamma_dx + c_theta * (u_tau_l + u_tau_r) * inv_r;
-            let t_4ca9f4 = d_dy + gamma_dy + s_theta * (u_tau_l + u_tau_r) * inv_r;
-            let t_e00ce3 = (s_theta * t_86e475 - c_theta * t_4ca9f4) * inv_m
-                + dtheta * (dx * c_theta + dy * s_theta);
+            let t_86e475 = c_theta * (u_tau_r + u_tau_l) * inv_r + d_dx + gamma_dx;
+            let t_4ca9f4 = s_theta * (u_tau_r + u_tau_l) * inv_r + d_dy + gamma_dy;
+            let t_e00ce3 = dtheta * (dx * c_theta + dy * s_theta)
+                + (s_theta * t_86e475 - c_theta * t_4ca9f4) * inv_m;
             SVector::from([
                 t_86e475 * inv_m - s_theta * t_e00ce3,
-                c_theta * t_e00ce3 + t_4ca9f4 * inv_m,
-                (d_dtheta + gamma_dtheta + b * (u_tau_r - u_tau_l) * inv_r) / j,
+                t_4ca9f4 * inv_m + c_theta * t_e00ce3,
+                (b * (u_tau_r - u_tau_l) * inv_r + d_dtheta + gamma_dtheta) / j,
             ])
         }
 
@@ -709,9 +708,9 @@ pub mod diff_drive {
             )?;
 
             let u_2 = SVector::from([
-                (actuation_y[2] * b + actuation_y[1] * s_theta
-                    + actuation_y[0] * c_theta) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
+                (actuation_y[2] * b + actuation_y[0] * c_theta
+                    + actuation_y[1] * s_theta) * inv_r,
+                (actuation_y[0] * c_theta + actuation_y[1] * s_theta
                     - actuation_y[2] * b) * inv_r,
             ]);
             finite("actuation", &[u_2.as_slice()])?;
@@ -760,9 +759,9 @@ pub mod diff_drive {
             let z_p_1 = z_dy + c_theta * t_8f53b9;
             let z_p_2 = z_dtheta;
             let t_869ca7 = x * s_theta - y * c_theta;
-            let t_bd1540 = -(kp * (x - s_theta * t_869ca7) + m * (z_p_0 * ki + kd * dx));
+            let t_bd1540 = -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + z_p_0 * ki));
             let gamma_0 = t_bd1540;
-            let t_73be5e = -(kp * (y + c_theta * t_869ca7) + m * (z_p_1 * ki + kd * dy));
+            let t_73be5e = -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + z_p_1 * ki));
             let gamma_1 = t_73be5e;
             let t_0c334c = -(j * (kd * dtheta + z_p_2 * ki) + kp * s_theta);
             let gamma_2 = t_0c334c;
@@ -784,19 +783,19 @@ pub mod diff_drive {
                 "actuation KKT",
             )?;
 
-            let t_c52061 = t_869ca7 * inv_m
-                + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
+            let t_c52061 = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
+                + t_869ca7 * inv_m;
             let gamma_3 = SVector::from([t_bd1540, t_73be5e, t_0c334c]);
             let u_2 = SVector::from([
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
-                    + actuation_y[2] * b) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
+                (actuation_y[2] * b + actuation_y[0] * c_theta
+                    + actuation_y[1] * s_theta) * inv_r,
+                (actuation_y[0] * c_theta + actuation_y[1] * s_theta
                     - actuation_y[2] * b) * inv_r,
             ]);
             let z_next = SVector::from([
-                z_p_0 + period * (x * inv_m - s_theta * t_c52061),
-                z_p_1 + period * (c_theta * t_c52061 + y * inv_m),
-                z_p_2 + period * s_theta / j,
+                period * (x * inv_m - s_theta * t_c52061) + z_p_0,
+                period * (y * inv_m + c_theta * t_c52061) + z_p_1,
+                period * s_theta / j + z_p_2,
             ]);
             finite(
                 "controller_step",

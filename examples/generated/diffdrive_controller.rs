@@ -419,7 +419,7 @@ pub mod diff_drive_controller {
             let (s_theta, c_theta) = theta.sin_cos();
             let t_869ca7 = x * s_theta - y * c_theta;
             SVector::from([
-                -(kp * (x - s_theta * t_869ca7) + m * (ki * z_dx + kd * dx)),
+                -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + ki * z_dx)),
                 -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + ki * z_dy)),
                 -(j * (kd * dtheta + ki * z_dtheta) + kp * s_theta),
             ])
@@ -467,9 +467,9 @@ pub mod diff_drive_controller {
             )?;
 
             let u_2 = SVector::from([
-                (actuation_y[2] * b + actuation_y[1] * s_theta
-                    + actuation_y[0] * c_theta) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
+                (actuation_y[2] * b + actuation_y[0] * c_theta
+                    + actuation_y[1] * s_theta) * inv_r,
+                (actuation_y[0] * c_theta + actuation_y[1] * s_theta
                     - actuation_y[2] * b) * inv_r,
             ]);
             finite("actuation", &[u_2.as_slice()])?;
@@ -532,9 +532,9 @@ pub mod diff_drive_controller {
             let z_p_1 = z_dy + c_theta * t_8f53b9;
             let z_p_2 = z_dtheta;
             let t_869ca7 = x * s_theta - y * c_theta;
-            let t_bd1540 = -(kp * (x - s_theta * t_869ca7) + m * (z_p_0 * ki + kd * dx));
+            let t_bd1540 = -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + z_p_0 * ki));
             let gamma_0 = t_bd1540;
-            let t_73be5e = -(kp * (y + c_theta * t_869ca7) + m * (z_p_1 * ki + kd * dy));
+            let t_73be5e = -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + z_p_1 * ki));
             let gamma_1 = t_73be5e;
             let t_0c334c = -(j * (kd * dtheta + z_p_2 * ki) + kp * s_theta);
             let gamma_2 = t_0c334c;
@@ -556,19 +556,19 @@ pub mod diff_drive_controller {
                 "actuation KKT",
             )?;
 
-            let t_c52061 = t_869ca7 * inv_m
-                + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
+            let t_c52061 = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
+                + t_869ca7 * inv_m;
             let gamma_3 = SVector::from([t_bd1540, t_73be5e, t_0c334c]);
             let u_2 = SVector::from([
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
-                    + actuation_y[2] * b) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
+                (actuation_y[2] * b + actuation_y[0] * c_theta
+                    + actuation_y[1] * s_theta) * inv_r,
+                (actuation_y[0] * c_theta + actuation_y[1] * s_theta
                     - actuation_y[2] * b) * inv_r,
             ]);
             let z_next = SVector::from([
-                z_p_0 + period * (x * inv_m - s_theta * t_c52061),
-                z_p_1 + period * (c_theta * t_c52061 + y * inv_m),
-                z_p_2 + period * s_theta / j,
+                period * (x * inv_m - s_theta * t_c52061) + z_p_0,
+                period * (y * inv_m + c_theta * t_c52061) + z_p_1,
+                period * s_theta / j + z_p_2,
             ]);
             finite(
                 "controller_step",

@@ -441,7 +441,7 @@ pub mod diff_drive_wheels_controller {
             let basis_0 = s_theta * s_theta * (m + 2.0 * iw / (r * r))
                 + c_theta * c_theta
                     * (m
-                        + iw * (2.0 * (c_theta * c_theta) + 2.0 * (s_theta * s_theta))
+                        + iw * (2.0 * (s_theta * s_theta) + 2.0 * (c_theta * c_theta))
                             / (r * r));
             let basis_1 = j + 2.0 * iw * (b * b) / (r * r);
             let basis_inv_0 = 1.0 / basis_0;
@@ -485,25 +485,26 @@ pub mod diff_drive_wheels_controller {
             // The factorisation of the projections: the `projection_factor` block.
             let basis_inv = self.projection_factor(q);
             let (s_theta, c_theta) = theta.sin_cos();
-            let grad_0 = basis_inv[0] * (y * s_theta + x * c_theta);
+            let grad_0 = basis_inv[0] * (x * c_theta + y * s_theta);
             let grad_1 = basis_inv[1] * s_theta;
 
             let t_411db9 = m + 2.0 * iw * (c_theta * c_theta) / (r * r);
             let t_ddcd32 = m
                 + iw * (2.0 / (r * r) - 2.0 * (c_theta * c_theta) / (r * r));
             let gamma_2 = SVector::from([
-                -(ki * (z_dx * t_411db9 + 2.0 * iw * z_dy * s_theta * c_theta / (r * r))
+                -(kd * (dx * t_411db9 + 2.0 * iw * dy * s_theta * c_theta / (r * r))
+                    + ki
+                        * (z_dx * t_411db9
+                            + 2.0 * iw * z_dy * s_theta * c_theta / (r * r))
                     + grad_0 * kp * c_theta
                         * (m
                             + iw
-                                * (2.0 * (c_theta * c_theta) + 2.0 * (s_theta * s_theta))
-                                / (r * r))
-                    + kd
-                        * (2.0 * iw * dy * s_theta * c_theta / (r * r) + dx * t_411db9)),
+                                * (2.0 * (s_theta * s_theta) + 2.0 * (c_theta * c_theta))
+                                / (r * r))),
                 -(kd * (2.0 * iw * dx * s_theta * c_theta / (r * r) + dy * t_ddcd32)
                     + ki
-                        * (z_dy * t_ddcd32
-                            + 2.0 * iw * z_dx * s_theta * c_theta / (r * r))
+                        * (2.0 * iw * z_dx * s_theta * c_theta / (r * r)
+                            + z_dy * t_ddcd32)
                     + grad_0 * kp * s_theta * (m + 2.0 * iw / (r * r))),
                 -((kd * dtheta + ki * z_dtheta + grad_1 * kp)
                     * (j + 2.0 * iw * (b * b) / (r * r))),
@@ -554,9 +555,9 @@ pub mod diff_drive_wheels_controller {
             )?;
 
             let u_2 = SVector::from([
-                (actuation_y[2] * b + actuation_y[1] * s_theta
-                    + actuation_y[0] * c_theta) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
+                (actuation_y[2] * b + actuation_y[0] * c_theta
+                    + actuation_y[1] * s_theta) * inv_r,
+                (actuation_y[0] * c_theta + actuation_y[1] * s_theta
                     - actuation_y[2] * b) * inv_r,
             ]);
             finite("actuation", &[u_2.as_slice()])?;
@@ -621,7 +622,7 @@ pub mod diff_drive_wheels_controller {
             let t_411db9 = m + 2.0 * iw * (c_theta * c_theta) / (r * r);
             let z_projected_0 = basis_inv[0]
                 * (s_theta
-                    * (z_dy * t_ddcd32 + 2.0 * iw * z_dx * s_theta * c_theta / (r * r))
+                    * (2.0 * iw * z_dx * s_theta * c_theta / (r * r) + z_dy * t_ddcd32)
                     + c_theta
                         * (z_dx * t_411db9
                             + 2.0 * iw * z_dy * s_theta * c_theta / (r * r)));
@@ -630,40 +631,41 @@ pub mod diff_drive_wheels_controller {
             let z_p_0 = z_projected_0 * c_theta;
             let z_p_1 = z_projected_0 * s_theta;
             let z_p_2 = z_projected_1;
-            let grad_0 = basis_inv[0] * (y * s_theta + x * c_theta);
+            let grad_0 = basis_inv[0] * (x * c_theta + y * s_theta);
             let grad_1 = basis_inv[1] * s_theta;
             let t_34bcb1 = z_p_0 * c_theta + z_p_1 * s_theta;
             let t_23ddad = 2.0 * (c_theta * c_theta) - 2.0 * (s_theta * s_theta);
             let t_7ffad7 = z_p_1 * t_23ddad - 4.0 * z_p_0 * s_theta * c_theta;
             let t_c44ec3 = z_p_0 * t_23ddad + 4.0 * z_p_1 * s_theta * c_theta;
-            let t_ac8216 = 2.0 * (c_theta * c_theta) + 2.0 * (s_theta * s_theta);
+            let t_ac8216 = 2.0 * (s_theta * s_theta) + 2.0 * (c_theta * c_theta);
             let zdot_0 = basis_inv[0]
                 * (c_theta
                     * (x + m * dtheta * s_theta * t_34bcb1
                         - 0.5 * iw
-                            * (dtheta * t_7ffad7
-                                + z_p_2 * (dy * t_23ddad - 4.0 * dx * s_theta * c_theta))
-                            / (r * r))
+                            * (z_p_2 * (dy * t_23ddad - 4.0 * dx * s_theta * c_theta)
+                                + dtheta * t_7ffad7) / (r * r))
                     + s_theta
                         * (y
                             - (0.5 * iw
-                                * (dtheta * t_c44ec3
-                                    + z_p_2 * (4.0 * dy * s_theta * c_theta + dx * t_23ddad))
-                                / (r * r)
+                                * (z_p_2 * (dx * t_23ddad + 4.0 * dy * s_theta * c_theta)
+                                    + dtheta * t_c44ec3) / (r * r)
                                 + dtheta * c_theta * t_34bcb1
                                     * (m + iw * (2.0 - t_ac8216) / (r * r)))));
             let zdot_1 = basis_inv[1]
-                * (0.5 * iw * (dy * t_c44ec3 + dx * t_7ffad7) / (r * r) + s_theta);
-            let t_5bf148 = -(ki
-                * (z_p_0 * t_411db9 + 2.0 * z_p_1 * iw * s_theta * c_theta / (r * r))
+                * (0.5 * iw * (dx * t_7ffad7 + dy * t_c44ec3) / (r * r) + s_theta);
+            let t_5bf148 = -(kd
+                * (dx * t_411db9 + 2.0 * iw * dy * s_theta * c_theta / (r * r))
                 + grad_0 * kp * c_theta * (m + iw * t_ac8216 / (r * r))
-                + kd * (2.0 * iw * dy * s_theta * c_theta / (r * r) + dx * t_411db9));
-            let gamma_0 = t_5bf148;
-            let t_5c1775 = -(grad_0 * kp * s_theta * (m + 2.0 * iw / (r * r))
-                + kd * (2.0 * iw * dx * s_theta * c_theta / (r * r) + dy * t_ddcd32)
                 + ki
-                    * (z_p_1 * t_ddcd32
-                        + 2.0 * z_p_0 * iw * s_theta * c_theta / (r * r)));
+                    * (2.0 * z_p_1 * iw * s_theta * c_theta / (r * r)
+                        + z_p_0 * t_411db9));
+            let gamma_0 = t_5bf148;
+            let t_5c1775 = -(kd
+                * (2.0 * iw * dx * s_theta * c_theta / (r * r) + dy * t_ddcd32)
+                + grad_0 * kp * s_theta * (m + 2.0 * iw / (r * r))
+                + ki
+                    * (2.0 * z_p_0 * iw * s_theta * c_theta / (r * r)
+                        + z_p_1 * t_ddcd32));
             let gamma_1 = t_5c1775;
             let t_52564d = -((kd * dtheta + grad_1 * kp + z_p_2 * ki) * t_6b8904);
             let gamma_2 = t_52564d;
@@ -687,15 +689,15 @@ pub mod diff_drive_wheels_controller {
 
             let gamma_3 = SVector::from([t_5bf148, t_5c1775, t_52564d]);
             let u_2 = SVector::from([
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
-                    + actuation_y[2] * b) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
+                (actuation_y[2] * b + actuation_y[0] * c_theta
+                    + actuation_y[1] * s_theta) * inv_r,
+                (actuation_y[0] * c_theta + actuation_y[1] * s_theta
                     - actuation_y[2] * b) * inv_r,
             ]);
             let z_next = SVector::from([
-                z_p_0 + period * (zdot_0 * c_theta - dtheta * s_theta * t_34bcb1),
-                z_p_1 + period * (zdot_0 * s_theta + dtheta * c_theta * t_34bcb1),
-                z_p_2 + zdot_1 * period,
+                period * (zdot_0 * c_theta - dtheta * s_theta * t_34bcb1) + z_p_0,
+                period * (dtheta * c_theta * t_34bcb1 + zdot_0 * s_theta) + z_p_1,
+                zdot_1 * period + z_p_2,
             ]);
             finite(
                 "controller_step",

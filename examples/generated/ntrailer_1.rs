@@ -134,7 +134,7 @@ pub mod ntrailer1 {
                 [2.0 * m, 0.0, 0.0, t_53ac8b],
                 [0.0, 2.0 * m, 0.0, -(d * m * c_th1)],
                 [0.0, 0.0, j, 0.0],
-                [t_53ac8b, -(d * m * c_th1), 0.0, j + m * (d * d)],
+                [t_53ac8b, -(d * m * c_th1), 0.0, m * (d * d) + j],
             ])
         }
 
@@ -172,7 +172,7 @@ pub mod ntrailer1 {
             let (s_th1, c_th1) = th1.sin_cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0],
-                [s_th1, -c_th1, 0.0, d * (c_th1 * c_th1 + s_th1 * s_th1)],
+                [s_th1, -c_th1, 0.0, d * (s_th1 * s_th1 + c_th1 * c_th1)],
             ])
         }
 
@@ -235,7 +235,7 @@ pub mod ntrailer1 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let t_53ac8b = d * m * s_th1;
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let metric_matrix = rows([
                 [2.0 * m, 0.0, 0.0, t_53ac8b],
                 [0.0, 2.0 * m, 0.0, -(d * m * c_th1)],
@@ -243,7 +243,7 @@ pub mod ntrailer1 {
                 [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb],
             ]);
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_a041c0 = d * (s_th1 * s_th1 + c_th1 * c_th1);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -327,15 +327,15 @@ pub mod ntrailer1 {
 
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_e36a7e = (j + m * (d * d)) * inv_d;
+            let t_e36a7e = (m * (d * d) + j) * inv_d;
             let t_6d10d5 = (d * m - t_e36a7e) * inv_d;
             let t_10b0d3 = (t_e36a7e - d * m) * inv_d;
             let basis_0 = s_th0
-                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5)
-                    + s_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m))
+                * (s_th0 * (2.0 * m + c_th1 * c_th1 * (t_10b0d3 - m))
+                    + c_th0 * s_th1 * c_th1 * (m + t_6d10d5))
                 + c_th0
-                    * (c_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m)
-                        + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
+                    * (s_th0 * s_th1 * c_th1 * (m - t_10b0d3)
+                        + c_th0 * (2.0 * m + s_th1 * s_th1 * -(m + t_6d10d5)));
             let basis_1 = j;
             let basis_inv_0 = 1.0 / basis_0;
             let basis_inv_1 = 1.0 / basis_1;
@@ -369,8 +369,8 @@ pub mod ntrailer1 {
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let grad_0 = basis_inv[0]
-                * (s_th0 * (y + s_th1 * c_th1 * inv_d)
-                    + c_th0 * (x - s_th1 * s_th1 * inv_d));
+                * (c_th0 * (x - s_th1 * s_th1 * inv_d)
+                    + s_th0 * (y + s_th1 * c_th1 * inv_d));
             let grad_1 = basis_inv[1] * s_th0;
 
             let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
@@ -381,11 +381,11 @@ pub mod ntrailer1 {
                 grad_0 * t_84471c * inv_d,
             ]);
             let p_dstar_d_v = SVector::from([
-                grad_0 * m * (2.0 * c_th0 + s_th1 * t_84471c),
+                grad_0 * m * (s_th1 * t_84471c + 2.0 * c_th0),
                 grad_0 * m * (2.0 * s_th0 - c_th1 * t_84471c),
                 grad_1 * j,
                 grad_0
-                    * (t_84471c * (j + m * (d * d)) * inv_d
+                    * (t_84471c * (m * (d * d) + j) * inv_d
                         + d * m * (c_th0 * s_th1 - s_th0 * c_th1)),
             ]);
             finite(
@@ -426,10 +426,10 @@ pub mod ntrailer1 {
             let metric_l1_0 = -(metric_dinv1_0 * d * m * c_th1);
             let metric_d2_0 = j;
             let metric_dinv2_0 = 1.0 / metric_d2_0;
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let metric_d3_0 = t_6154fb
-                - (metric_d1_0 * (metric_l1_0 * metric_l1_0)
-                    + metric_d0_0 * (metric_l0_0 * metric_l0_0));
+                - (metric_d0_0 * (metric_l0_0 * metric_l0_0)
+                    + metric_d1_0 * (metric_l1_0 * metric_l1_0));
             let metric_dinv3_0 = 1.0 / metric_d3_0;
             let ginv_fwd_0 = -metric_l0_0;
             let ginv_0 = metric_dinv0_0 - ginv_fwd_0 * metric_dinv3_0 * metric_l0_0;
@@ -469,7 +469,7 @@ pub mod ntrailer1 {
                 [0.0, 0.0, 0.0, 0.0],
                 [t_2d1d23, t_c380c5, 0.0, 0.0],
             ]);
-            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_a041c0 = d * (s_th1 * s_th1 + c_th1 * c_th1);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -490,10 +490,10 @@ pub mod ntrailer1 {
             let udot_y = solve(
                 &kkt_lu,
                 [
-                    adot_wy[0] + gdot_uy[0],
-                    adot_wy[1] + gdot_uy[1],
-                    adot_wy[2] + gdot_uy[2],
-                    adot_wy[3] + gdot_uy[3],
+                    gdot_uy[0] + adot_wy[0],
+                    gdot_uy[1] + adot_wy[1],
+                    gdot_uy[2] + adot_wy[2],
+                    gdot_uy[3] + adot_wy[3],
                     adot_uy[0],
                     adot_uy[1],
                 ],
@@ -515,10 +515,10 @@ pub mod ntrailer1 {
             let udot_y2 = solve(
                 &kkt_lu,
                 [
-                    adot_wy2[0] + gdot_uy2[0],
-                    adot_wy2[1] + gdot_uy2[1],
-                    adot_wy2[2] + gdot_uy2[2],
-                    adot_wy2[3] + gdot_uy2[3],
+                    gdot_uy2[0] + adot_wy2[0],
+                    gdot_uy2[1] + adot_wy2[1],
+                    gdot_uy2[2] + adot_wy2[2],
+                    gdot_uy2[3] + adot_wy2[3],
                     adot_uy2[0],
                     adot_uy2[1],
                 ],
@@ -541,10 +541,10 @@ pub mod ntrailer1 {
             let udot_y3 = solve(
                 &kkt_lu,
                 [
-                    adot_wy3[0] + gdot_uy3[0],
-                    adot_wy3[1] + gdot_uy3[1],
-                    adot_wy3[2] + gdot_uy3[2],
-                    adot_wy3[3] + gdot_uy3[3],
+                    gdot_uy3[0] + adot_wy3[0],
+                    gdot_uy3[1] + adot_wy3[1],
+                    gdot_uy3[2] + adot_wy3[2],
+                    gdot_uy3[3] + adot_wy3[3],
                     adot_uy3[0],
                     adot_uy3[1],
                 ],
@@ -566,10 +566,10 @@ pub mod ntrailer1 {
             let udot_y4 = solve(
                 &kkt_lu,
                 [
-                    adot_wy4[0] + gdot_uy4[0],
-                    adot_wy4[1] + gdot_uy4[1],
-                    adot_wy4[2] + gdot_uy4[2],
-                    adot_wy4[3] + gdot_uy4[3],
+                    gdot_uy4[0] + adot_wy4[0],
+                    gdot_uy4[1] + adot_wy4[1],
+                    gdot_uy4[2] + adot_wy4[2],
+                    gdot_uy4[3] + adot_wy4[3],
                     adot_uy4[0],
                     adot_uy4[1],
                 ],
@@ -588,28 +588,28 @@ pub mod ntrailer1 {
 
             let nabla_p_dstar_perp = rows([
                 [
-                    c_uy[0] + g_udot_y[0] - (gdot_uy[0] + g_u_c_ginv_y[0]),
-                    c_uy2[0] + g_udot_y2[0] - (gdot_uy2[0] + g_u_c_ginv_y2[0]),
-                    c_uy3[0] + g_udot_y3[0] - (gdot_uy3[0] + g_u_c_ginv_y3[0]),
-                    c_uy4[0] + g_udot_y4[0] - (g_u_c_ginv_y4[0] + gdot_uy4[0]),
+                    g_udot_y[0] + c_uy[0] - (gdot_uy[0] + g_u_c_ginv_y[0]),
+                    g_udot_y2[0] + c_uy2[0] - (gdot_uy2[0] + g_u_c_ginv_y2[0]),
+                    g_udot_y3[0] + c_uy3[0] - (gdot_uy3[0] + g_u_c_ginv_y3[0]),
+                    g_udot_y4[0] + c_uy4[0] - (gdot_uy4[0] + g_u_c_ginv_y4[0]),
                 ],
                 [
-                    c_uy[1] + g_udot_y[1] - (gdot_uy[1] + g_u_c_ginv_y[1]),
-                    c_uy2[1] + g_udot_y2[1] - (g_u_c_ginv_y2[1] + gdot_uy2[1]),
-                    c_uy3[1] + g_udot_y3[1] - (gdot_uy3[1] + g_u_c_ginv_y3[1]),
-                    c_uy4[1] + g_udot_y4[1] - (gdot_uy4[1] + g_u_c_ginv_y4[1]),
+                    g_udot_y[1] + c_uy[1] - (gdot_uy[1] + g_u_c_ginv_y[1]),
+                    g_udot_y2[1] + c_uy2[1] - (gdot_uy2[1] + g_u_c_ginv_y2[1]),
+                    g_udot_y3[1] + c_uy3[1] - (gdot_uy3[1] + g_u_c_ginv_y3[1]),
+                    g_udot_y4[1] + c_uy4[1] - (gdot_uy4[1] + g_u_c_ginv_y4[1]),
                 ],
                 [
-                    c_uy[2] + g_udot_y[2] - (gdot_uy[2] + g_u_c_ginv_y[2]),
-                    c_uy2[2] + g_udot_y2[2] - (gdot_uy2[2] + g_u_c_ginv_y2[2]),
-                    c_uy3[2] + g_udot_y3[2] - (g_u_c_ginv_y3[2] + gdot_uy3[2]),
-                    c_uy4[2] + g_udot_y4[2] - (g_u_c_ginv_y4[2] + gdot_uy4[2]),
+                    g_udot_y[2] + c_uy[2] - (gdot_uy[2] + g_u_c_ginv_y[2]),
+                    g_udot_y2[2] + c_uy2[2] - (gdot_uy2[2] + g_u_c_ginv_y2[2]),
+                    g_udot_y3[2] + c_uy3[2] - (gdot_uy3[2] + g_u_c_ginv_y3[2]),
+                    g_udot_y4[2] + c_uy4[2] - (gdot_uy4[2] + g_u_c_ginv_y4[2]),
                 ],
                 [
-                    c_uy[3] + g_udot_y[3] - (g_u_c_ginv_y[3] + gdot_uy[3]),
-                    c_uy2[3] + g_udot_y2[3] - (g_u_c_ginv_y2[3] + gdot_uy2[3]),
-                    c_uy3[3] + g_udot_y3[3] - (g_u_c_ginv_y3[3] + gdot_uy3[3]),
-                    c_uy4[3] + g_udot_y4[3] - (gdot_uy4[3] + g_u_c_ginv_y4[3]),
+                    g_udot_y[3] + c_uy[3] - (gdot_uy[3] + g_u_c_ginv_y[3]),
+                    g_udot_y2[3] + c_uy2[3] - (gdot_uy2[3] + g_u_c_ginv_y2[3]),
+                    g_udot_y3[3] + c_uy3[3] - (gdot_uy3[3] + g_u_c_ginv_y3[3]),
+                    g_udot_y4[3] + c_uy4[3] - (gdot_uy4[3] + g_u_c_ginv_y4[3]),
                 ],
             ]);
             finite("nabla_projection", &[nabla_p_dstar_perp.as_slice()])?;
@@ -651,24 +651,24 @@ pub mod ntrailer1 {
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_44d8dd = dy * s_th0 + dx * c_th0;
-            let t_aa2e9d = gamma_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d;
+            let t_44d8dd = dx * c_th0 + dy * s_th0;
+            let t_aa2e9d = dth1 * t_6154fb * t_7cac14 * inv_d + gamma_dth1;
             let force_0 = basis_inv[0]
                 * (c_th0
-                    * (gamma_dx
-                        + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
+                    * (m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
+                        + gamma_dx
                         - (dth0
                             * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
-                                - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
+                                - s_th0 * (2.0 * m + s_th1 * s_th1 * -(m + t_6d10d5)))
                             * t_44d8dd + s_th1 * t_aa2e9d * inv_d))
                     + s_th0
-                        * (gamma_dy + c_th1 * t_aa2e9d * inv_d
-                            + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
+                        * (m * -(d * (dth1 * dth1) * s_th1 + dth1 * c_th1 * t_7cac14)
+                            + c_th1 * t_aa2e9d * inv_d + gamma_dy
                             - dth0
-                                * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
+                                * (c_th0 * (2.0 * m + c_th1 * c_th1 * (t_10b0d3 - m))
                                     - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_44d8dd));
             let force_1 = basis_inv[1] * gamma_dth0;
             let t_53ac8b = d * m * s_th1;
@@ -696,7 +696,7 @@ pub mod ntrailer1 {
                 [0.0, 0.0, 0.0, 0.0],
                 [t_2d1d23, t_c380c5, 0.0, 0.0],
             ]);
-            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_a041c0 = d * (s_th1 * s_th1 + c_th1 * c_th1);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -734,10 +734,10 @@ pub mod ntrailer1 {
             let udot_y = solve(
                 &kkt_lu,
                 [
-                    adot_wy[0] + gdot_uy[0],
-                    adot_wy[1] + gdot_uy[1],
-                    adot_wy[2] + gdot_uy[2],
-                    adot_wy[3] + gdot_uy[3],
+                    gdot_uy[0] + adot_wy[0],
+                    gdot_uy[1] + adot_wy[1],
+                    gdot_uy[2] + adot_wy[2],
+                    gdot_uy[3] + adot_wy[3],
                     adot_uy[0],
                     adot_uy[1],
                 ],
@@ -754,26 +754,26 @@ pub mod ntrailer1 {
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<4>(0);
 
             let t_e509db = force_0 * c_th0 - dth0 * s_th0 * t_44d8dd;
-            let t_5de85a = force_0 * s_th0 + dth0 * c_th0 * t_44d8dd;
-            let t_753e51 = c_th1 * t_5de85a - (s_th1 * t_e509db + dth1 * t_7cac14);
+            let t_5de85a = dth0 * c_th0 * t_44d8dd + force_0 * s_th0;
+            let t_753e51 = c_th1 * t_5de85a - (dth1 * t_7cac14 + s_th1 * t_e509db);
             let paper = SVector::from([
-                -(c_uy[0] + g_udot_y[0] + gamma_dx
+                -(gamma_dx + g_udot_y[0] + c_uy[0]
                     - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
-                -(c_uy[1] + g_udot_y[1] + gamma_dy
-                    - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
-                -(c_uy[2] + g_udot_y[2] + gamma_dth0
-                    - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
-                -(c_uy[3] + g_udot_y[3] + gamma_dth1
-                    - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
+                -(gamma_dy + g_udot_y[1] + c_uy[1]
+                    - (g_u_gamma[1] + gdot_uy[1] + g_u_c_ginv_y[1])),
+                -(gamma_dth0 + g_udot_y[2] + c_uy[2]
+                    - (g_u_gamma[2] + gdot_uy[2] + g_u_c_ginv_y[2])),
+                -(gamma_dth1 + g_udot_y[3] + c_uy[3]
+                    - (g_u_gamma[3] + gdot_uy[3] + g_u_c_ginv_y[3])),
             ]);
             let multiplier = SVector::from([
-                m * (2.0 * t_e509db + s_th1 * t_753e51)
+                m * (s_th1 * t_753e51 + 2.0 * t_e509db)
                     - (gamma_dx - d * m * (dth1 * dth1) * c_th1),
                 m * (2.0 * t_5de85a - c_th1 * t_753e51)
                     - (gamma_dy - d * m * (dth1 * dth1) * s_th1),
                 force_1 * j - gamma_dth0,
-                t_6154fb * t_753e51 * inv_d
-                    + d * m * (s_th1 * t_e509db - c_th1 * t_5de85a) - gamma_dth1,
+                d * m * (s_th1 * t_e509db - c_th1 * t_5de85a)
+                    + t_6154fb * t_753e51 * inv_d - gamma_dth1,
             ]);
             finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
             Ok((paper, multiplier))
@@ -819,27 +819,27 @@ pub mod ntrailer1 {
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let grad_0 = basis_inv[0]
-                * (s_th0 * (y + s_th1 * c_th1 * inv_d)
-                    + c_th0 * (x - s_th1 * s_th1 * inv_d));
+                * (c_th0 * (x - s_th1 * s_th1 * inv_d)
+                    + s_th0 * (y + s_th1 * c_th1 * inv_d));
             let grad_1 = basis_inv[1] * s_th0;
 
             let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let gamma_2 = SVector::from([
                 -(m
                     * (kd * (2.0 * dx + d * dth1 * s_th1)
-                        + grad_0 * kp * (2.0 * c_th0 + s_th1 * t_84471c)
-                        + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
+                        + ki * (2.0 * z_dx + d * z_dth1 * s_th1)
+                        + grad_0 * kp * (s_th1 * t_84471c + 2.0 * c_th0))),
                 -(m
                     * (kd * (2.0 * dy - d * dth1 * c_th1)
                         + ki * (2.0 * z_dy - d * z_dth1 * c_th1)
                         + grad_0 * kp * (2.0 * s_th0 - c_th1 * t_84471c))),
                 -(j * (kd * dth0 + ki * z_dth0 + grad_1 * kp)),
-                -(ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
+                -(kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)
+                    + ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
                     + grad_0 * kp
-                        * (t_84471c * t_6154fb * inv_d
-                            + d * m * (c_th0 * s_th1 - s_th0 * c_th1))
-                    + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
+                        * (d * m * (c_th0 * s_th1 - s_th0 * c_th1)
+                            + t_84471c * t_6154fb * inv_d)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -879,33 +879,33 @@ pub mod ntrailer1 {
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
             let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
-            let t_75582b = z_dy * s_th0 + z_dx * c_th0;
+            let t_75582b = z_dx * c_th0 + z_dy * s_th0;
             let zdot_0 = basis_inv[0]
-                * (s_th0
-                    * (y + m * dth1 * -(c_th1 * t_6528ef + d * z_dth1 * s_th1)
-                        + c_th1 * t_4c73a2 * inv_d
-                        - dth0
-                            * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
-                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_75582b)
-                    + c_th0
-                        * (x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1)
-                            - (dth0
-                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
-                                    - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
-                                * t_75582b + s_th1 * t_4c73a2 * inv_d)));
+                * (c_th0
+                    * (x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1)
+                        - (dth0
+                            * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
+                                - s_th0 * (2.0 * m + s_th1 * s_th1 * -(m + t_6d10d5)))
+                            * t_75582b + s_th1 * t_4c73a2 * inv_d))
+                    + s_th0
+                        * (y + m * dth1 * -(d * z_dth1 * s_th1 + c_th1 * t_6528ef)
+                            + c_th1 * t_4c73a2 * inv_d
+                            - dth0
+                                * (c_th0 * (2.0 * m + c_th1 * c_th1 * (t_10b0d3 - m))
+                                    - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_75582b));
             let zdot_1 = basis_inv[1] * s_th0;
 
             let t_98063b = zdot_0 * c_th0 - dth0 * s_th0 * t_75582b;
-            let t_163b65 = zdot_0 * s_th0 + dth0 * c_th0 * t_75582b;
+            let t_163b65 = dth0 * c_th0 * t_75582b + zdot_0 * s_th0;
             let z_dot = SVector::from([
                 t_98063b,
                 t_163b65,
                 zdot_1,
-                (c_th1 * t_163b65 - (s_th1 * t_98063b + dth1 * t_6528ef)) * inv_d,
+                (c_th1 * t_163b65 - (dth1 * t_6528ef + s_th1 * t_98063b)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -966,66 +966,65 @@ pub mod ntrailer1 {
 
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
             let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
-            let t_9ae479 = c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m;
-            let t_9866a8 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
+            let t_9ae479 = 2.0 * m + c_th1 * c_th1 * (t_10b0d3 - m);
+            let t_9866a8 = 2.0 * m + s_th1 * s_th1 * -(m + t_6d10d5);
             let basis_0 = s_th0
                 * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
-                + c_th0 * (c_th0 * t_9866a8 + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
+                + c_th0 * (s_th0 * s_th1 * c_th1 * (m - t_10b0d3) + c_th0 * t_9866a8);
             let basis_1 = j;
             let basis_inv_0 = 1.0 / basis_0;
             let basis_inv_1 = 1.0 / basis_1;
             let t_9d4179 = c_th0 * s_th1 * c_th1 * (m - t_10b0d3) - s_th0 * t_9866a8;
-            let t_44d8dd = dy * s_th0 + dx * c_th0;
+            let t_44d8dd = dx * c_th0 + dy * s_th0;
             let t_003982 = d * z_dth1 * s_th1;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_edeef5 = d_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d
-                - (ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
-                    + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)
+            let t_edeef5 = dth1 * t_6154fb * t_7cac14 * inv_d + d_dth1
+                - (kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)
+                    + ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
                     + kp * s_th1);
             let t_efbe85 = c_th0 * t_9ae479 - s_th0 * s_th1 * c_th1 * (m + t_6d10d5);
             let t_08888f = d * z_dth1 * c_th1;
             let vdot_0 = basis_inv_0
                 * (c_th0
-                    * (d_dx
-                        + m
-                            * (dth1 * s_th1 * t_7cac14
-                                - (ki * (2.0 * z_dx + t_003982) + d * (dth1 * dth1) * c_th1
-                                    + kd * (2.0 * dx + d * dth1 * s_th1)))
-                        - (dth0 * t_9d4179 * t_44d8dd + kp * x
+                    * (m
+                        * (dth1 * s_th1 * t_7cac14
+                            - (kd * (2.0 * dx + d * dth1 * s_th1)
+                                + d * (dth1 * dth1) * c_th1 + ki * (2.0 * z_dx + t_003982)))
+                        + d_dx
+                        - (kp * x + dth0 * t_9d4179 * t_44d8dd
                             + s_th1 * t_edeef5 * inv_d))
                     + s_th0
-                        * (d_dy + c_th1 * t_edeef5 * inv_d
-                            + m
-                                * -(ki * (2.0 * z_dy - t_08888f)
-                                    + kd * (2.0 * dy - d * dth1 * c_th1)
-                                    + dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
-                            - (dth0 * t_efbe85 * t_44d8dd + kp * y)));
+                        * (m
+                            * -(kd * (2.0 * dy - d * dth1 * c_th1)
+                                + d * (dth1 * dth1) * s_th1 + dth1 * c_th1 * t_7cac14
+                                + ki * (2.0 * z_dy - t_08888f)) + c_th1 * t_edeef5 * inv_d
+                            + d_dy - (kp * y + dth0 * t_efbe85 * t_44d8dd)));
             let vdot_1 = basis_inv_1
-                * (d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0);
+                * (j * -(kd * dth0 + ki * z_dth0) + d_dth0 - kp * s_th0);
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
-            let t_75582b = z_dy * s_th0 + z_dx * c_th0;
+            let t_75582b = z_dx * c_th0 + z_dy * s_th0;
             let zdot_0 = basis_inv_0
-                * (s_th0
-                    * (y + m * dth1 * -(c_th1 * t_6528ef + t_003982)
-                        + c_th1 * t_4c73a2 * inv_d - dth0 * t_efbe85 * t_75582b)
-                    + c_th0
-                        * (x + m * dth1 * (s_th1 * t_6528ef - t_08888f)
-                            - (dth0 * t_9d4179 * t_75582b + s_th1 * t_4c73a2 * inv_d)));
+                * (c_th0
+                    * (x + m * dth1 * (s_th1 * t_6528ef - t_08888f)
+                        - (dth0 * t_9d4179 * t_75582b + s_th1 * t_4c73a2 * inv_d))
+                    + s_th0
+                        * (y + m * dth1 * -(c_th1 * t_6528ef + t_003982)
+                            + c_th1 * t_4c73a2 * inv_d - dth0 * t_efbe85 * t_75582b));
             let zdot_1 = basis_inv_1 * s_th0;
 
             let t_d781d6 = vdot_0 * c_th0 - dth0 * s_th0 * t_44d8dd;
-            let t_8cca8f = vdot_0 * s_th0 + dth0 * c_th0 * t_44d8dd;
+            let t_8cca8f = dth0 * c_th0 * t_44d8dd + vdot_0 * s_th0;
             let t_c858cf = zdot_0 * c_th0 - dth0 * s_th0 * t_75582b;
             let t_ffce1c = dth0 * c_th0 * t_75582b + zdot_0 * s_th0;
             let v_dot = SVector::from([
                 t_d781d6,
                 t_8cca8f,
                 vdot_1,
-                (c_th1 * t_8cca8f - (s_th1 * t_d781d6 + dth1 * t_7cac14)) * inv_d,
+                (c_th1 * t_8cca8f - (dth1 * t_7cac14 + s_th1 * t_d781d6)) * inv_d,
             ]);
             let z_dot = SVector::from([
                 t_c858cf,
@@ -1054,11 +1053,10 @@ pub mod ntrailer1 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let kinetic = 0.5
-                * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (j + m * (d * d)))
-                    + j * (dth0 * dth0)
+                * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (m * (d * d) + j))
                     + m
                         * (dx * (2.0 * dx + d * dth1 * s_th1)
-                            + dy * (2.0 * dy - d * dth1 * c_th1)));
+                            + dy * (2.0 * dy - d * dth1 * c_th1)) + j * (dth0 * dth0));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -1120,31 +1118,31 @@ pub mod ntrailer1 {
             let (_, p_dstar_d_v) = self.projected_gradient(q)?;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let c_th0 = th0.cos();
             let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
             let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
             let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
-            let w = 0.5 * w_gamma
-                * (j * (z_dth0 * z_dth0)
-                    + z_dth1
-                        * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
-                    + m
-                        * (z_dx * (2.0 * z_dx + d * z_dth1 * s_th1)
-                            + z_dy * (2.0 * z_dy - d * z_dth1 * c_th1)))
-                + w_alpha
-                    * (p_dstar_d_v[1] * dy + p_dstar_d_v[2] * dth0
-                        + p_dstar_d_v[3] * dth1 + p_dstar_d_v[0] * dx)
-                + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
-                + w_beta
-                    * (z_dth1 * t_e0116f + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
-                        + j * dth0 * z_dth0)
-                + w_sigma
-                    * (p_dstar_d_v[0] * z_dx + p_dstar_d_v[2] * z_dth0
-                        + p_dstar_d_v[3] * z_dth1 + p_dstar_d_v[1] * z_dy)
+            let w = kp * (2.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th0))
                 + 0.5
-                    * (dth1 * t_e0116f + j * (dth0 * dth0)
-                        + m * (dx * t_4e8aee + dy * t_c4fb4b));
+                    * (m * (dx * t_4e8aee + dy * t_c4fb4b) + j * (dth0 * dth0)
+                        + dth1 * t_e0116f)
+                + w_alpha
+                    * (p_dstar_d_v[0] * dx + p_dstar_d_v[1] * dy + p_dstar_d_v[2] * dth0
+                        + p_dstar_d_v[3] * dth1)
+                + w_beta
+                    * (j * dth0 * z_dth0 + m * (z_dx * t_4e8aee + z_dy * t_c4fb4b)
+                        + z_dth1 * t_e0116f)
+                + 0.5 * w_gamma
+                    * (z_dth1
+                        * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
+                        + m
+                            * (z_dx * (2.0 * z_dx + d * z_dth1 * s_th1)
+                                + z_dy * (2.0 * z_dy - d * z_dth1 * c_th1))
+                        + j * (z_dth0 * z_dth0))
+                + w_sigma
+                    * (p_dstar_d_v[0] * z_dx + p_dstar_d_v[1] * z_dy
+                        + p_dstar_d_v[2] * z_dth0 + p_dstar_d_v[3] * z_dth1);
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -1191,8 +1189,8 @@ pub mod ntrailer1 {
             let (s_th1, c_th1) = th1.sin_cos();
             let t_53ac8b = d * m * s_th1;
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_6154fb = j + m * (d * d);
-            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_6154fb = m * (d * d) + j;
+            let t_a041c0 = d * (s_th1 * s_th1 + c_th1 * c_th1);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -1207,8 +1205,8 @@ pub mod ntrailer1 {
                 "KKT",
             )?;
             let grad = solve(&kkt_lu, [x, y, s_th0, s_th1, 0.0, 0.0], "KKT")?;
-            let t_ef9a5e = -(grad[5] + grad[3] * d * m);
-            let t_a405dc = -(grad[1] * s_th1 + grad[0] * c_th1);
+            let t_ef9a5e = -(grad[3] * d * m + grad[5]);
+            let t_a405dc = -(grad[0] * c_th1 + grad[1] * s_th1);
             let tangent = solve(
                 &kkt_lu,
                 [
@@ -1216,7 +1214,7 @@ pub mod ntrailer1 {
                     dy + dth1 * s_th1 * t_ef9a5e - grad[4] * dth0 * s_th0,
                     dth0 * c_th0,
                     dth1 * (d * m * t_a405dc + c_th1),
-                    dth0 * -(grad[1] * s_th0 + grad[0] * c_th0),
+                    dth0 * -(grad[0] * c_th0 + grad[1] * s_th0),
                     dth1 * t_a405dc,
                 ],
                 "KKT",
@@ -1235,63 +1233,63 @@ pub mod ntrailer1 {
             let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
             let t_43a214 = 2.0 * grad[1] - grad[3] * d * c_th1;
             let t_b72c7f = 2.0 * z_dx + d * z_dth1 * s_th1;
-            let w_dot = tangent[3] * (w_alpha * t_e0116f + w_sigma * t_06a694)
-                + kp * (dth0 * s_th0 + x * dx + y * dy)
+            let w_dot = kp * (x * dx + y * dy + dth0 * s_th0)
                 + dth1
-                    * (kp * s_th1
-                        + d * m
-                            * (w_beta * (z_dth1 * t_7cac14 + dth1 * t_6528ef)
-                                + w_sigma * (grad[3] * t_6528ef + z_dth1 * t_b8a2c2)
-                                + 0.5 * w_gamma * z_dth1
-                                    * (2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1)
-                                + w_alpha * (dth1 * t_b8a2c2 + grad[3] * t_7cac14)
-                                + 0.5 * dth1 * (2.0 * dy * s_th1 + 2.0 * dx * c_th1)))
-                + z_dot[3]
-                    * (w_sigma * t_cfcf4e + w_beta * t_e0116f
-                        + 0.5 * w_gamma
-                            * (d * m * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1)
-                                + 2.0 * z_dth1 * t_6154fb))
-                + j
-                    * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                        + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
-                        + z_dot[2]
-                            * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
-                + v_dot[3]
-                    * (0.5
-                        * (d * m * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)
-                            + 2.0 * dth1 * t_6154fb) + w_beta * t_06a694
-                        + w_alpha * t_cfcf4e)
+                    * (d * m
+                        * (0.5 * dth1 * (2.0 * dx * c_th1 + 2.0 * dy * s_th1)
+                            + w_beta * (dth1 * t_6528ef + z_dth1 * t_7cac14)
+                            + w_alpha * (dth1 * t_b8a2c2 + grad[3] * t_7cac14)
+                            + 0.5 * w_gamma * z_dth1
+                                * (2.0 * z_dx * c_th1 + 2.0 * z_dy * s_th1)
+                            + w_sigma * (z_dth1 * t_b8a2c2 + grad[3] * t_6528ef))
+                        + kp * s_th1)
                 + m
-                    * (z_dot[0]
-                        * (0.5 * w_gamma * (4.0 * z_dx + 2.0 * d * z_dth1 * s_th1)
-                            + w_beta * t_4e8aee + w_sigma * t_1567cb)
-                        + tangent[1] * (w_sigma * t_9ab50a + w_alpha * t_c4fb4b)
+                    * (v_dot[0]
+                        * (0.5 * (4.0 * dx + 2.0 * d * dth1 * s_th1) + w_alpha * t_1567cb
+                            + w_beta * t_b72c7f)
                         + v_dot[1]
                             * (0.5 * (4.0 * dy - 2.0 * d * dth1 * c_th1)
                                 + w_alpha * t_43a214 + w_beta * t_9ab50a)
-                        + tangent[0] * (w_alpha * t_4e8aee + w_sigma * t_b72c7f)
-                        + v_dot[0]
-                            * (w_alpha * t_1567cb + w_beta * t_b72c7f
-                                + 0.5 * (4.0 * dx + 2.0 * d * dth1 * s_th1))
+                        + z_dot[0]
+                            * (0.5 * w_gamma * (4.0 * z_dx + 2.0 * d * z_dth1 * s_th1)
+                                + w_beta * t_4e8aee + w_sigma * t_1567cb)
                         + z_dot[1]
                             * (0.5 * w_gamma * (4.0 * z_dy - 2.0 * d * z_dth1 * c_th1)
-                                + w_sigma * t_43a214 + w_beta * t_c4fb4b));
-            let w = w_sigma
-                * (z_dth1 * t_cfcf4e + grad[2] * j * z_dth0
-                    + m * (z_dy * t_43a214 + z_dx * t_1567cb))
-                + 0.5 * w_gamma
-                    * (j * (z_dth0 * z_dth0) + z_dth1 * t_06a694
-                        + m * (z_dx * t_b72c7f + z_dy * t_9ab50a))
-                + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
-                + w_beta
-                    * (z_dth1 * t_e0116f + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
-                        + j * dth0 * z_dth0)
+                                + w_beta * t_c4fb4b + w_sigma * t_43a214)
+                        + tangent[0] * (w_alpha * t_4e8aee + w_sigma * t_b72c7f)
+                        + tangent[1] * (w_alpha * t_c4fb4b + w_sigma * t_9ab50a))
+                + v_dot[3]
+                    * (0.5
+                        * (d * m * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)
+                            + 2.0 * dth1 * t_6154fb) + w_alpha * t_cfcf4e
+                        + w_beta * t_06a694)
+                + j
+                    * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                        + tangent[2] * (dth0 * w_alpha + w_sigma * z_dth0)
+                        + z_dot[2]
+                            * (dth0 * w_beta + w_gamma * z_dth0 + grad[2] * w_sigma))
+                + z_dot[3]
+                    * (0.5 * w_gamma
+                        * (d * m * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1)
+                            + 2.0 * z_dth1 * t_6154fb) + w_beta * t_e0116f
+                        + w_sigma * t_cfcf4e)
+                + tangent[3] * (w_alpha * t_e0116f + w_sigma * t_06a694);
+            let w = kp * (2.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th0))
                 + w_alpha
                     * (m * (dx * t_1567cb + dy * t_43a214) + grad[2] * j * dth0
                         + dth1 * t_cfcf4e)
                 + 0.5
-                    * (dth1 * t_e0116f + j * (dth0 * dth0)
-                        + m * (dx * t_4e8aee + dy * t_c4fb4b));
+                    * (m * (dx * t_4e8aee + dy * t_c4fb4b) + j * (dth0 * dth0)
+                        + dth1 * t_e0116f)
+                + w_beta
+                    * (j * dth0 * z_dth0 + m * (z_dx * t_4e8aee + z_dy * t_c4fb4b)
+                        + z_dth1 * t_e0116f)
+                + w_sigma
+                    * (m * (z_dx * t_1567cb + z_dy * t_43a214) + grad[2] * j * z_dth0
+                        + z_dth1 * t_cfcf4e)
+                + 0.5 * w_gamma
+                    * (m * (z_dx * t_b72c7f + z_dy * t_9ab50a) + j * (z_dth0 * z_dth0)
+                        + z_dth1 * t_06a694);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -1337,11 +1335,10 @@ pub mod ntrailer1 {
             let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
             let v_2 = 2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1);
             let kinetic = 0.5
-                * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (j + m * (d * d)))
-                    + j * (dth0 * dth0)
+                * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (m * (d * d) + j))
                     + m
                         * (dx * (2.0 * dx + d * dth1 * s_th1)
-                            + dy * (2.0 * dy - d * dth1 * c_th1)));
+                            + dy * (2.0 * dy - d * dth1 * c_th1)) + j * (dth0 * dth0));
             let gamma_3 = SVector::from([
                 gamma_2[0],
                 gamma_2[1],
@@ -1401,35 +1398,35 @@ pub mod ntrailer1 {
             let basis_inv = self.projection_factor(q);
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_bd1ff8 = d_dth1 + gamma_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d;
+            let t_bd1ff8 = dth1 * t_6154fb * t_7cac14 * inv_d + d_dth1 + gamma_dth1;
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
             let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
-            let t_44d8dd = dy * s_th0 + dx * c_th0;
+            let t_44d8dd = dx * c_th0 + dy * s_th0;
             let vdot_0 = basis_inv[0]
-                * (s_th0
-                    * (d_dy + gamma_dy + c_th1 * t_bd1ff8 * inv_d
-                        + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
-                        - dth0
-                            * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
-                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_44d8dd)
-                    + c_th0
-                        * (d_dx + gamma_dx
-                            + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
-                            - (dth0
-                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
-                                    - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
-                                * t_44d8dd + s_th1 * t_bd1ff8 * inv_d)));
+                * (c_th0
+                    * (m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1) + d_dx
+                        + gamma_dx
+                        - (dth0
+                            * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
+                                - s_th0 * (2.0 * m + s_th1 * s_th1 * -(m + t_6d10d5)))
+                            * t_44d8dd + s_th1 * t_bd1ff8 * inv_d))
+                    + s_th0
+                        * (m * -(d * (dth1 * dth1) * s_th1 + dth1 * c_th1 * t_7cac14)
+                            + c_th1 * t_bd1ff8 * inv_d + d_dy + gamma_dy
+                            - dth0
+                                * (c_th0 * (2.0 * m + c_th1 * c_th1 * (t_10b0d3 - m))
+                                    - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_44d8dd));
             let vdot_1 = basis_inv[1] * (d_dth0 + gamma_dth0);
 
             let t_942bc5 = vdot_0 * c_th0 - dth0 * s_th0 * t_44d8dd;
-            let t_2ed7d5 = vdot_0 * s_th0 + dth0 * c_th0 * t_44d8dd;
+            let t_2ed7d5 = dth0 * c_th0 * t_44d8dd + vdot_0 * s_th0;
             let v_dot = SVector::from([
                 t_942bc5,
                 t_2ed7d5,
                 vdot_1,
-                (c_th1 * t_2ed7d5 - (s_th1 * t_942bc5 + dth1 * t_7cac14)) * inv_d,
+                (c_th1 * t_2ed7d5 - (dth1 * t_7cac14 + s_th1 * t_942bc5)) * inv_d,
             ]);
             finite("plant", &[v_dot.as_slice()])?;
             Ok(v_dot)
@@ -1476,7 +1473,7 @@ pub mod ntrailer1 {
             let basis_inv = self.projection_factor(q);
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let t_06a694 = d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb;
             let z_projected_0 = basis_inv[0]
                 * (c_th0
@@ -1491,8 +1488,8 @@ pub mod ntrailer1 {
             let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
             let z_p_3 = z_projected_0 * t_84471c * inv_d;
             let grad_0 = basis_inv[0]
-                * (s_th0 * (y + s_th1 * c_th1 * inv_d)
-                    + c_th0 * (x - s_th1 * s_th1 * inv_d));
+                * (c_th0 * (x - s_th1 * s_th1 * inv_d)
+                    + s_th0 * (y + s_th1 * c_th1 * inv_d));
             let grad_1 = basis_inv[1] * s_th0;
             let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
             let t_2fe808 = dth1 * t_6154fb * t_19f6b8 * inv_d + s_th1;
@@ -1502,44 +1499,44 @@ pub mod ntrailer1 {
             let t_82095b = z_p_0 * c_th0 + z_p_1 * s_th0;
             let t_93ee00 = z_p_3 * d * c_th1;
             let zdot_0 = basis_inv[0]
-                * (s_th0
-                    * (y + c_th1 * t_2fe808 * inv_d
-                        + m * dth1 * -(t_86e75d + c_th1 * t_19f6b8)
-                        - dth0
-                            * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
-                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_82095b)
-                    + c_th0
-                        * (x + m * dth1 * (s_th1 * t_19f6b8 - t_93ee00)
-                            - (dth0 * t_82095b
-                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
-                                    - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
-                                + s_th1 * t_2fe808 * inv_d)));
+                * (c_th0
+                    * (x + m * dth1 * (s_th1 * t_19f6b8 - t_93ee00)
+                        - (dth0 * t_82095b
+                            * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
+                                - s_th0 * (2.0 * m + s_th1 * s_th1 * -(m + t_6d10d5)))
+                            + s_th1 * t_2fe808 * inv_d))
+                    + s_th0
+                        * (y + m * dth1 * -(c_th1 * t_19f6b8 + t_86e75d)
+                            + c_th1 * t_2fe808 * inv_d
+                            - dth0
+                                * (c_th0 * (2.0 * m + c_th1 * c_th1 * (t_10b0d3 - m))
+                                    - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_82095b));
             let zdot_1 = basis_inv[1] * s_th0;
 
             let t_2fec57 = zdot_0 * c_th0 - dth0 * s_th0 * t_82095b;
-            let t_4533c4 = zdot_0 * s_th0 + dth0 * c_th0 * t_82095b;
+            let t_4533c4 = dth0 * c_th0 * t_82095b + zdot_0 * s_th0;
             let gamma_2 = SVector::from([
                 -(m
-                    * (kd * (2.0 * dx + d * dth1 * s_th1) + ki * (2.0 * z_p_0 + t_86e75d)
-                        + grad_0 * kp * (2.0 * c_th0 + s_th1 * t_84471c))),
+                    * (kd * (2.0 * dx + d * dth1 * s_th1)
+                        + grad_0 * kp * (2.0 * c_th0 + s_th1 * t_84471c)
+                        + ki * (2.0 * z_p_0 + t_86e75d))),
                 -(m
                     * (kd * (2.0 * dy - d * dth1 * c_th1)
                         + grad_0 * kp * (2.0 * s_th0 - c_th1 * t_84471c)
                         + ki * (2.0 * z_p_1 - t_93ee00))),
                 -(j * (kd * dth0 + grad_1 * kp + z_p_2 * ki)),
-                -(ki * (d * m * (z_p_0 * s_th1 - z_p_1 * c_th1) + z_p_3 * t_6154fb)
+                -(kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)
                     + grad_0 * kp
-                        * (t_84471c * t_6154fb * inv_d
-                            + d * m * (c_th0 * s_th1 - s_th0 * c_th1))
-                    + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
+                        * (d * m * (c_th0 * s_th1 - s_th0 * c_th1)
+                            + t_84471c * t_6154fb * inv_d)
+                    + ki * (d * m * (z_p_0 * s_th1 - z_p_1 * c_th1) + z_p_3 * t_6154fb)),
             ]);
             let z_next = SVector::from([
-                z_p_0 + period * t_2fec57,
-                z_p_1 + period * t_4533c4,
-                z_p_2 + zdot_1 * period,
-                z_p_3
-                    + period * (c_th1 * t_4533c4 - (s_th1 * t_2fec57 + dth1 * t_19f6b8))
-                        * inv_d,
+                period * t_2fec57 + z_p_0,
+                period * t_4533c4 + z_p_1,
+                zdot_1 * period + z_p_2,
+                period * (c_th1 * t_4533c4 - (dth1 * t_19f6b8 + s_th1 * t_2fec57))
+                    * inv_d + z_p_3,
             ]);
             finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
             Ok((gamma_2, z_next))

@@ -144,7 +144,7 @@ pub mod ntrailer3 {
             let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
             let t_b8bdfb = m * (d * d) * (2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1);
-            let t_e76efe = m * (d * d) * (c_th3 * c_th1 + s_th1 * s_th3);
+            let t_e76efe = m * (d * d) * (s_th1 * s_th3 + c_th3 * c_th1);
             let t_13e182 = m * (d * d) * (s_th2 * s_th3 + c_th3 * c_th2);
             rows([
                 [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
@@ -161,7 +161,7 @@ pub mod ntrailer3 {
                     t_008ae4,
                     -(3.0 * d * m * c_th1),
                     0.0,
-                    j + 3.0 * m * (d * d),
+                    3.0 * m * (d * d) + j,
                     t_b8bdfb,
                     t_e76efe,
                 ],
@@ -170,10 +170,10 @@ pub mod ntrailer3 {
                     -(2.0 * d * m * c_th2),
                     0.0,
                     t_b8bdfb,
-                    j + 2.0 * m * (d * d),
+                    2.0 * m * (d * d) + j,
                     t_13e182,
                 ],
-                [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, j + m * (d * d)],
+                [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, m * (d * d) + j],
             ])
         }
 
@@ -197,35 +197,32 @@ pub mod ntrailer3 {
             let (s_th1, c_th1) = th1.sin_cos();
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
-            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_93b47d = dth1 * t_efb0fa + dth3 * t_a5df52;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_09f138 = dth2 * t_e7bb80 + dth3 * t_963bea;
             SVector::from([
                 0.5 * d * m
-                    * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
-                        + 6.0 * (dth1 * dth1) * c_th1),
+                    * (6.0 * (dth1 * dth1) * c_th1 + 4.0 * (dth2 * dth2) * c_th2
+                        + 2.0 * (dth3 * dth3) * c_th3),
                 0.5 * d * m
-                    * (4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
-                        + 6.0 * (dth1 * dth1) * s_th1),
+                    * (6.0 * (dth1 * dth1) * s_th1 + 4.0 * (dth2 * dth2) * s_th2
+                        + 2.0 * (dth3 * dth3) * s_th3),
                 0.0,
                 0.5 * m * (d * d)
-                    * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5
-                        + dth1
-                            * -(2.0 * dth2 * (t_2e7c34 - t_43079d)
-                                + 2.0 * dth3 * t_efb0fa)),
+                    * (dth1
+                        * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa)
+                        + 2.0 * dth2 * t_99b0f5 + 2.0 * dth3 * t_93b47d),
                 0.5 * m * (d * d)
-                    * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138
-                        + dth2
-                            * -(2.0 * dth3 * t_e7bb80
-                                + 2.0 * dth1 * (t_43079d - t_2e7c34))),
+                    * (dth2
+                        * -(2.0 * dth1 * (t_43079d - t_2e7c34) + 2.0 * dth3 * t_e7bb80)
+                        + 2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138),
                 0.5 * m * (d * d)
-                    * (2.0 * dth1 * t_93b47d
-                        + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
-                        + 2.0 * dth2 * t_09f138),
+                    * (dth3 * -(2.0 * dth1 * t_a5df52 + 2.0 * dth2 * t_963bea)
+                        + 2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138),
             ])
         }
 
@@ -247,22 +244,22 @@ pub mod ntrailer3 {
             let (s_th3, c_th3) = th3.sin_cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0],
-                [s_th1, -c_th1, 0.0, d * (c_th1 * c_th1 + s_th1 * s_th1), 0.0, 0.0],
+                [s_th1, -c_th1, 0.0, d * (s_th1 * s_th1 + c_th1 * c_th1), 0.0, 0.0],
                 [
                     s_th2,
                     -c_th2,
                     0.0,
                     d * (s_th2 * s_th1 + c_th2 * c_th1),
-                    d * (c_th2 * c_th2 + s_th2 * s_th2),
+                    d * (s_th2 * s_th2 + c_th2 * c_th2),
                     0.0,
                 ],
                 [
                     s_th3,
                     -c_th3,
                     0.0,
-                    d * (c_th3 * c_th1 + s_th1 * s_th3),
+                    d * (s_th1 * s_th3 + c_th3 * c_th1),
                     d * (s_th2 * s_th3 + c_th3 * c_th2),
-                    d * (c_th3 * c_th3 + s_th3 * s_th3),
+                    d * (s_th3 * s_th3 + c_th3 * c_th3),
                 ],
             ])
         }
@@ -295,8 +292,8 @@ pub mod ntrailer3 {
                     dth2 * s_th2,
                     0.0,
                     d
-                        * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                            + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
+                        * (dth1 * (s_th2 * c_th1 - s_th1 * c_th2)
+                            + dth2 * (s_th1 * c_th2 - s_th2 * c_th1)),
                     0.0,
                     0.0,
                 ],
@@ -305,11 +302,11 @@ pub mod ntrailer3 {
                     dth3 * s_th3,
                     0.0,
                     d
-                        * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
-                            + dth1 * (s_th3 * c_th1 - c_th3 * s_th1)),
+                        * (dth1 * (s_th3 * c_th1 - c_th3 * s_th1)
+                            + dth3 * (c_th3 * s_th1 - s_th3 * c_th1)),
                     d
-                        * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
-                            + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)),
+                        * (dth2 * (s_th3 * c_th2 - s_th2 * c_th3)
+                            + dth3 * (s_th2 * c_th3 - s_th3 * c_th2)),
                     0.0,
                 ],
             ])
@@ -365,14 +362,14 @@ pub mod ntrailer3 {
             let t_83c073 = 2.0 * d * m * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
-            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_7dea4c = 3.0 * m * (d * d) + j;
             let t_b8bdfb = m * (d * d) * (2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1);
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_0cb26f = s_th1 * s_th3 + c_th3 * c_th1;
             let t_e76efe = m * (d * d) * t_0cb26f;
-            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5a72ba = 2.0 * m * (d * d) + j;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_13e182 = m * (d * d) * t_77c205;
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let metric_matrix = rows([
                 [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
                 [
@@ -389,10 +386,10 @@ pub mod ntrailer3 {
                 [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, t_6154fb],
             ]);
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_a041c0 = d * (s_th1 * s_th1 + c_th1 * c_th1);
             let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
-            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
-            let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
+            let t_c2ea81 = d * (s_th2 * s_th2 + c_th2 * c_th2);
+            let t_150bd4 = d * (s_th3 * s_th3 + c_th3 * c_th3);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -692,7 +689,7 @@ pub mod ntrailer3 {
             let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
             let (s_th2, c_th2) = th2.sin_cos();
             let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
-            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2x_edx_0 = edx_dth2_0 * d * s_th2 + dp1x_edx_0;
             let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
             let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
@@ -700,49 +697,50 @@ pub mod ntrailer3 {
             let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
             let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
             let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
-            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2x_edy_0 = edy_dth2_0 * d * s_th2 + dp1x_edy_0;
             let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
             let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
-            let dp3x_edx_0 = dp2x_edx_0 + edx_dth3_0 * d * s_th3;
+            let dp3x_edx_0 = edx_dth3_0 * d * s_th3 + dp2x_edx_0;
             let dp3y_edx_0 = dp2y_edx_0 - edx_dth3_0 * d * c_th3;
             let adjp3y_edx_0 = dp3y_edx_0 * m;
             let adjp3x_edx_0 = dp3x_edx_0 * m;
-            let adjp2y_edx_0 = adjp3y_edx_0 + dp2y_edx_0 * m;
-            let adjp2x_edx_0 = adjp3x_edx_0 + dp2x_edx_0 * m;
-            let adjp1y_edx_0 = adjp2y_edx_0 + dp1y_edx_0 * m;
-            let adjp1x_edx_0 = adjp2x_edx_0 + dp1x_edx_0 * m;
-            let adjp0x_edx_0 = adjp1x_edx_0 + m;
+            let adjp2y_edx_0 = dp2y_edx_0 * m + adjp3y_edx_0;
+            let adjp2x_edx_0 = dp2x_edx_0 * m + adjp3x_edx_0;
+            let adjp1y_edx_0 = dp1y_edx_0 * m + adjp2y_edx_0;
+            let adjp1x_edx_0 = dp1x_edx_0 * m + adjp2x_edx_0;
+            let adjp0x_edx_0 = m + adjp1x_edx_0;
             let gedx3_0 = d * (adjp1x_edx_0 * s_th1 - adjp1y_edx_0 * c_th1)
                 + edx_dth1_0 * j;
             let gedx4_0 = d * (adjp2x_edx_0 * s_th2 - adjp2y_edx_0 * c_th2)
                 + edx_dth2_0 * j;
             let gedx5_0 = d * (adjp3x_edx_0 * s_th3 - adjp3y_edx_0 * c_th3)
                 + edx_dth3_0 * j;
-            let dp3x_edy_0 = dp2x_edy_0 + edy_dth3_0 * d * s_th3;
+            let dp3x_edy_0 = edy_dth3_0 * d * s_th3 + dp2x_edy_0;
             let dp3y_edy_0 = dp2y_edy_0 - edy_dth3_0 * d * c_th3;
             let adjp3y_edy_0 = dp3y_edy_0 * m;
             let adjp3x_edy_0 = dp3x_edy_0 * m;
-            let adjp2y_edy_0 = adjp3y_edy_0 + dp2y_edy_0 * m;
-            let adjp2x_edy_0 = adjp3x_edy_0 + dp2x_edy_0 * m;
-            let adjp1y_edy_0 = adjp2y_edy_0 + dp1y_edy_0 * m;
-            let adjp1x_edy_0 = adjp2x_edy_0 + dp1x_edy_0 * m;
-            let adjp0y_edy_0 = adjp1y_edy_0 + m;
+            let adjp2y_edy_0 = dp2y_edy_0 * m + adjp3y_edy_0;
+            let adjp2x_edy_0 = dp2x_edy_0 * m + adjp3x_edy_0;
+            let adjp1y_edy_0 = dp1y_edy_0 * m + adjp2y_edy_0;
+            let adjp1x_edy_0 = dp1x_edy_0 * m + adjp2x_edy_0;
+            let adjp0y_edy_0 = m + adjp1y_edy_0;
             let gedy3_0 = d * (adjp1x_edy_0 * s_th1 - adjp1y_edy_0 * c_th1)
                 + edy_dth1_0 * j;
-            let gedy4_0 = edy_dth2_0 * j
-                + d * (adjp2x_edy_0 * s_th2 - adjp2y_edy_0 * c_th2);
+            let gedy4_0 = d * (adjp2x_edy_0 * s_th2 - adjp2y_edy_0 * c_th2)
+                + edy_dth2_0 * j;
             let gedy5_0 = d * (adjp3x_edy_0 * s_th3 - adjp3y_edy_0 * c_th3)
                 + edy_dth3_0 * j;
-            let rkkt_d0_0 = adjp0x_edx_0 + edx_dth2_0 * gedx4_0 + edx_dth3_0 * gedx5_0
-                + edx_dth1_0 * gedx3_0;
+            let rkkt_d0_0 = edx_dth1_0 * gedx3_0 + edx_dth2_0 * gedx4_0
+                + edx_dth3_0 * gedx5_0 + adjp0x_edx_0;
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let rkkt_l0_0 = rkkt_dinv0_0
-                * (adjp1x_edy_0 + edx_dth3_0 * gedy5_0 + edx_dth1_0 * gedy3_0
-                    + edx_dth2_0 * gedy4_0);
+                * (edx_dth1_0 * gedy3_0 + edx_dth2_0 * gedy4_0 + edx_dth3_0 * gedy5_0
+                    + adjp1x_edy_0);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = adjp0y_edy_0 + edy_dth2_0 * gedy4_0 + edy_dth1_0 * gedy3_0
-                + edy_dth3_0 * gedy5_0 - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_d1_0 = edy_dth1_0 * gedy3_0 + edy_dth2_0 * gedy4_0
+                + edy_dth3_0 * gedy5_0 + adjp0y_edy_0
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
             let rkkt_d2_0 = j;
@@ -791,7 +789,7 @@ pub mod ntrailer3 {
             let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
             let (s_th2, c_th2) = th2.sin_cos();
             let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
-            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2x_edx_0 = edx_dth2_0 * d * s_th2 + dp1x_edx_0;
             let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
             let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
@@ -799,16 +797,16 @@ pub mod ntrailer3 {
             let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
             let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
             let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
-            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2x_edy_0 = edy_dth2_0 * d * s_th2 + dp1x_edy_0;
             let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
             let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let t_4d0693 = x + edx_dth2_0 * s_th2 + edx_dth1_0 * s_th1
+            let t_4d0693 = x + edx_dth1_0 * s_th1 + edx_dth2_0 * s_th2
                 + edx_dth3_0 * s_th3;
             let grad_fwd_0 = t_4d0693;
-            let t_f46be1 = y + edy_dth3_0 * s_th3 + edy_dth1_0 * s_th1
-                + edy_dth2_0 * s_th2 - rkkt_ldl[0] * t_4d0693;
+            let t_f46be1 = y + edy_dth1_0 * s_th1 + edy_dth2_0 * s_th2
+                + edy_dth3_0 * s_th3 - rkkt_ldl[0] * t_4d0693;
             let grad_fwd_1 = t_f46be1;
             let s_th0 = th0.sin();
             let grad_fwd_2 = s_th0;
@@ -819,28 +817,28 @@ pub mod ntrailer3 {
                 - (rkkt_ldl[0] * t_b53e81 + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
             let grad_1 = t_b53e81;
             let grad_2 = grad_fwd_2 * rkkt_ldl[5];
-            let t_585138 = edy_dth1_0 * grad_1 + edx_dth1_0 * grad_0;
-            let dp1x_grad_0 = grad_0 + d * s_th1 * t_585138;
+            let t_585138 = edx_dth1_0 * grad_0 + edy_dth1_0 * grad_1;
+            let dp1x_grad_0 = d * s_th1 * t_585138 + grad_0;
             let dp1y_grad_0 = grad_1 - d * c_th1 * t_585138;
-            let t_c07670 = edy_dth2_0 * grad_1 + edx_dth2_0 * grad_0;
-            let dp2x_grad_0 = dp1x_grad_0 + d * s_th2 * t_c07670;
+            let t_c07670 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
+            let dp2x_grad_0 = d * s_th2 * t_c07670 + dp1x_grad_0;
             let dp2y_grad_0 = dp1y_grad_0 - d * c_th2 * t_c07670;
-            let t_f1a709 = edy_dth3_0 * grad_1 + edx_dth3_0 * grad_0;
-            let dp3x_grad_0 = dp2x_grad_0 + d * s_th3 * t_f1a709;
+            let t_f1a709 = edx_dth3_0 * grad_0 + edy_dth3_0 * grad_1;
+            let dp3x_grad_0 = d * s_th3 * t_f1a709 + dp2x_grad_0;
             let dp3y_grad_0 = dp2y_grad_0 - d * c_th3 * t_f1a709;
             let adjp3y_grad_0 = dp3y_grad_0 * m;
             let adjp3x_grad_0 = dp3x_grad_0 * m;
-            let adjp2y_grad_0 = adjp3y_grad_0 + dp2y_grad_0 * m;
-            let adjp2x_grad_0 = adjp3x_grad_0 + dp2x_grad_0 * m;
-            let adjp1y_grad_0 = adjp2y_grad_0 + dp1y_grad_0 * m;
-            let adjp1x_grad_0 = adjp2x_grad_0 + dp1x_grad_0 * m;
-            let adjp0y_grad_0 = adjp1y_grad_0 + grad_1 * m;
-            let adjp0x_grad_0 = adjp1x_grad_0 + grad_0 * m;
+            let adjp2y_grad_0 = dp2y_grad_0 * m + adjp3y_grad_0;
+            let adjp2x_grad_0 = dp2x_grad_0 * m + adjp3x_grad_0;
+            let adjp1y_grad_0 = dp1y_grad_0 * m + adjp2y_grad_0;
+            let adjp1x_grad_0 = dp1x_grad_0 * m + adjp2x_grad_0;
+            let adjp0y_grad_0 = grad_1 * m + adjp1y_grad_0;
+            let adjp0x_grad_0 = grad_0 * m + adjp1x_grad_0;
             let ggrad2_0 = grad_2 * j;
-            let ggrad3_0 = j * t_585138
-                + d * (adjp1x_grad_0 * s_th1 - adjp1y_grad_0 * c_th1);
-            let ggrad4_0 = j * t_c07670
-                + d * (adjp2x_grad_0 * s_th2 - adjp2y_grad_0 * c_th2);
+            let ggrad3_0 = d * (adjp1x_grad_0 * s_th1 - adjp1y_grad_0 * c_th1)
+                + j * t_585138;
+            let ggrad4_0 = d * (adjp2x_grad_0 * s_th2 - adjp2y_grad_0 * c_th2)
+                + j * t_c07670;
             let ggrad5_0 = d * (adjp3x_grad_0 * s_th3 - adjp3y_grad_0 * c_th3)
                 + j * t_f1a709;
 
@@ -908,53 +906,53 @@ pub mod ntrailer3 {
             let metric_l1_2 = -(metric_dinv1_0 * d * m * c_th3);
             let metric_d2_0 = j;
             let metric_dinv2_0 = 1.0 / metric_d2_0;
-            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_7dea4c = 3.0 * m * (d * d) + j;
             let metric_d3_0 = t_7dea4c
-                - (metric_d1_0 * (metric_l1_0 * metric_l1_0)
-                    + metric_d0_0 * (metric_l0_0 * metric_l0_0));
+                - (metric_d0_0 * (metric_l0_0 * metric_l0_0)
+                    + metric_d1_0 * (metric_l1_0 * metric_l1_0));
             let metric_dinv3_0 = 1.0 / metric_d3_0;
             let t_b8bdfb = m * (d * d) * (2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1);
             let metric_l3_0 = metric_dinv3_0
                 * (t_b8bdfb
                     - (metric_d0_0 * metric_l0_0 * metric_l0_1
                         + metric_d1_0 * metric_l1_0 * metric_l1_1));
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_0cb26f = s_th1 * s_th3 + c_th3 * c_th1;
             let t_e76efe = m * (d * d) * t_0cb26f;
             let metric_l3_1 = metric_dinv3_0
                 * (t_e76efe
                     - (metric_d0_0 * metric_l0_0 * metric_l0_2
                         + metric_d1_0 * metric_l1_0 * metric_l1_2));
-            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5a72ba = 2.0 * m * (d * d) + j;
             let metric_d4_0 = t_5a72ba
                 - (metric_d0_0 * (metric_l0_1 * metric_l0_1)
-                    + metric_d3_0 * (metric_l3_0 * metric_l3_0)
-                    + metric_d1_0 * (metric_l1_1 * metric_l1_1));
+                    + metric_d1_0 * (metric_l1_1 * metric_l1_1)
+                    + metric_d3_0 * (metric_l3_0 * metric_l3_0));
             let metric_dinv4_0 = 1.0 / metric_d4_0;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_13e182 = m * (d * d) * t_77c205;
             let metric_l4_0 = metric_dinv4_0
                 * (t_13e182
-                    - (metric_d1_0 * metric_l1_1 * metric_l1_2
-                        + metric_d0_0 * metric_l0_1 * metric_l0_2
+                    - (metric_d0_0 * metric_l0_1 * metric_l0_2
+                        + metric_d1_0 * metric_l1_1 * metric_l1_2
                         + metric_d3_0 * metric_l3_0 * metric_l3_1));
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let metric_d5_0 = t_6154fb
                 - (metric_d0_0 * (metric_l0_2 * metric_l0_2)
-                    + metric_d3_0 * (metric_l3_1 * metric_l3_1)
                     + metric_d1_0 * (metric_l1_2 * metric_l1_2)
+                    + metric_d3_0 * (metric_l3_1 * metric_l3_1)
                     + metric_d4_0 * (metric_l4_0 * metric_l4_0));
             let metric_dinv5_0 = 1.0 / metric_d5_0;
             let ginv_fwd_0 = -metric_l0_0;
             let ginv_fwd_1 = metric_l0_0 * metric_l3_0 - metric_l0_1;
             let ginv_fwd_2 = metric_l0_0 * metric_l3_1
-                - (metric_l0_2
-                    + metric_l4_0 * (metric_l0_0 * metric_l3_0 - metric_l0_1));
+                - (metric_l4_0 * (metric_l0_0 * metric_l3_0 - metric_l0_1)
+                    + metric_l0_2);
             let t_443e06 = ginv_fwd_1 * metric_dinv4_0
                 - ginv_fwd_2 * metric_dinv5_0 * metric_l4_0;
             let t_36a4f7 = ginv_fwd_0 * metric_dinv3_0
                 - (metric_l3_0 * t_443e06 + ginv_fwd_2 * metric_dinv5_0 * metric_l3_1);
             let ginv_0 = metric_dinv0_0
-                - (metric_l0_1 * t_443e06 + metric_l0_0 * t_36a4f7
+                - (metric_l0_0 * t_36a4f7 + metric_l0_1 * t_443e06
                     + ginv_fwd_2 * metric_dinv5_0 * metric_l0_2);
             let ginv_1 = -(metric_l1_0 * t_36a4f7 + metric_l1_1 * t_443e06
                 + ginv_fwd_2 * metric_dinv5_0 * metric_l1_2);
@@ -970,8 +968,8 @@ pub mod ntrailer3 {
                 - ginv_fwd2_2 * metric_dinv5_0 * metric_l4_0;
             let t_24c1e8 = ginv_fwd2_0 * metric_dinv3_0
                 - (metric_l3_0 * t_b117b5 + ginv_fwd2_2 * metric_dinv5_0 * metric_l3_1);
-            let ginv2_0 = -(ginv_fwd2_2 * metric_dinv5_0 * metric_l0_2
-                + metric_l0_0 * t_24c1e8 + metric_l0_1 * t_b117b5);
+            let ginv2_0 = -(metric_l0_0 * t_24c1e8 + metric_l0_1 * t_b117b5
+                + ginv_fwd2_2 * metric_dinv5_0 * metric_l0_2);
             let ginv2_1 = metric_dinv1_0
                 - (metric_l1_0 * t_24c1e8 + metric_l1_1 * t_b117b5
                     + ginv_fwd2_2 * metric_dinv5_0 * metric_l1_2);
@@ -984,11 +982,11 @@ pub mod ntrailer3 {
             let t_a5f5c3 = ginv_fwd4_0 * metric_dinv4_0
                 - ginv_fwd4_1 * metric_dinv5_0 * metric_l4_0;
             let t_9edd1b = metric_dinv3_0
-                - (ginv_fwd4_1 * metric_dinv5_0 * metric_l3_1 + metric_l3_0 * t_a5f5c3);
-            let ginv4_0 = -(ginv_fwd4_1 * metric_dinv5_0 * metric_l0_2
-                + metric_l0_1 * t_a5f5c3 + metric_l0_0 * t_9edd1b);
-            let ginv4_1 = -(metric_l1_1 * t_a5f5c3
-                + ginv_fwd4_1 * metric_dinv5_0 * metric_l1_2 + metric_l1_0 * t_9edd1b);
+                - (metric_l3_0 * t_a5f5c3 + ginv_fwd4_1 * metric_dinv5_0 * metric_l3_1);
+            let ginv4_0 = -(metric_l0_0 * t_9edd1b + metric_l0_1 * t_a5f5c3
+                + ginv_fwd4_1 * metric_dinv5_0 * metric_l0_2);
+            let ginv4_1 = -(metric_l1_0 * t_9edd1b + metric_l1_1 * t_a5f5c3
+                + ginv_fwd4_1 * metric_dinv5_0 * metric_l1_2);
             let ginv4_2 = t_9edd1b;
             let ginv4_3 = t_a5f5c3;
             let ginv4_4 = ginv_fwd4_1 * metric_dinv5_0;
@@ -996,13 +994,14 @@ pub mod ntrailer3 {
             let t_79a87a = -(metric_l3_0
                 * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0)
                 + ginv_fwd5_0 * metric_dinv5_0 * metric_l3_1);
-            let ginv5_0 = -(metric_l0_1
-                * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0)
-                + metric_l0_0 * t_79a87a + ginv_fwd5_0 * metric_dinv5_0 * metric_l0_2);
-            let ginv5_1 = -(ginv_fwd5_0 * metric_dinv5_0 * metric_l1_2
-                + metric_l1_0 * t_79a87a
+            let ginv5_0 = -(metric_l0_0 * t_79a87a
+                + metric_l0_1
+                    * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0)
+                + ginv_fwd5_0 * metric_dinv5_0 * metric_l0_2);
+            let ginv5_1 = -(metric_l1_0 * t_79a87a
                 + metric_l1_1
-                    * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0));
+                    * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0)
+                + ginv_fwd5_0 * metric_dinv5_0 * metric_l1_2);
             let ginv5_2 = t_79a87a;
             let ginv5_3 = metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0;
             let ginv5_4 = ginv_fwd5_0 * metric_dinv5_0;
@@ -1047,11 +1046,11 @@ pub mod ntrailer3 {
                 * (dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34));
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
-            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_93b47d = dth1 * t_efb0fa + dth3 * t_a5df52;
             let t_8d8a7f = m * (d * d) * t_93b47d;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_09f138 = dth2 * t_e7bb80 + dth3 * t_963bea;
             let t_43576a = m * (d * d) * t_09f138;
             let metric_rate = rows([
                 [0.0, 0.0, 0.0, t_2632d2, t_77fa1c, t_1a167e],
@@ -1070,8 +1069,8 @@ pub mod ntrailer3 {
                     dth2 * s_th2,
                     0.0,
                     d
-                        * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                            + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
+                        * (dth1 * (s_th2 * c_th1 - s_th1 * c_th2)
+                            + dth2 * (s_th1 * c_th2 - s_th2 * c_th1)),
                     0.0,
                     0.0,
                 ],
@@ -1106,10 +1105,10 @@ pub mod ntrailer3 {
                     0.0,
                 ],
             ]);
-            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_a041c0 = d * (s_th1 * s_th1 + c_th1 * c_th1);
             let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
-            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
-            let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
+            let t_c2ea81 = d * (s_th2 * s_th2 + c_th2 * c_th2);
+            let t_150bd4 = d * (s_th3 * s_th3 + c_th3 * c_th3);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -1204,12 +1203,12 @@ pub mod ntrailer3 {
             let udot_y = solve(
                 &kkt_lu,
                 [
-                    adot_wy[0] + gdot_uy[0],
-                    adot_wy[1] + gdot_uy[1],
-                    adot_wy[2] + gdot_uy[2],
-                    adot_wy[3] + gdot_uy[3],
-                    adot_wy[4] + gdot_uy[4],
-                    adot_wy[5] + gdot_uy[5],
+                    gdot_uy[0] + adot_wy[0],
+                    gdot_uy[1] + adot_wy[1],
+                    gdot_uy[2] + adot_wy[2],
+                    gdot_uy[3] + adot_wy[3],
+                    gdot_uy[4] + adot_wy[4],
+                    gdot_uy[5] + adot_wy[5],
                     adot_uy[0],
                     adot_uy[1],
                     adot_uy[2],
@@ -1249,12 +1248,12 @@ pub mod ntrailer3 {
             let udot_y2 = solve(
                 &kkt_lu,
                 [
-                    adot_wy2[0] + gdot_uy2[0],
-                    adot_wy2[1] + gdot_uy2[1],
-                    adot_wy2[2] + gdot_uy2[2],
-                    adot_wy2[3] + gdot_uy2[3],
-                    adot_wy2[4] + gdot_uy2[4],
-                    adot_wy2[5] + gdot_uy2[5],
+                    gdot_uy2[0] + adot_wy2[0],
+                    gdot_uy2[1] + adot_wy2[1],
+                    gdot_uy2[2] + adot_wy2[2],
+                    gdot_uy2[3] + adot_wy2[3],
+                    gdot_uy2[4] + adot_wy2[4],
+                    gdot_uy2[5] + adot_wy2[5],
                     adot_uy2[0],
                     adot_uy2[1],
                     adot_uy2[2],
@@ -1294,12 +1293,12 @@ pub mod ntrailer3 {
             let udot_y3 = solve(
                 &kkt_lu,
                 [
-                    adot_wy3[0] + gdot_uy3[0],
-                    adot_wy3[1] + gdot_uy3[1],
-                    adot_wy3[2] + gdot_uy3[2],
-                    adot_wy3[3] + gdot_uy3[3],
-                    adot_wy3[4] + gdot_uy3[4],
-                    adot_wy3[5] + gdot_uy3[5],
+                    gdot_uy3[0] + adot_wy3[0],
+                    gdot_uy3[1] + adot_wy3[1],
+                    gdot_uy3[2] + adot_wy3[2],
+                    gdot_uy3[3] + adot_wy3[3],
+                    gdot_uy3[4] + adot_wy3[4],
+                    gdot_uy3[5] + adot_wy3[5],
                     adot_uy3[0],
                     adot_uy3[1],
                     adot_uy3[2],
@@ -1339,12 +1338,12 @@ pub mod ntrailer3 {
             let udot_y4 = solve(
                 &kkt_lu,
                 [
-                    adot_wy4[0] + gdot_uy4[0],
-                    adot_wy4[1] + gdot_uy4[1],
-                    adot_wy4[2] + gdot_uy4[2],
-                    adot_wy4[3] + gdot_uy4[3],
-                    adot_wy4[4] + gdot_uy4[4],
-                    adot_wy4[5] + gdot_uy4[5],
+                    gdot_uy4[0] + adot_wy4[0],
+                    gdot_uy4[1] + adot_wy4[1],
+                    gdot_uy4[2] + adot_wy4[2],
+                    gdot_uy4[3] + adot_wy4[3],
+                    gdot_uy4[4] + adot_wy4[4],
+                    gdot_uy4[5] + adot_wy4[5],
                     adot_uy4[0],
                     adot_uy4[1],
                     adot_uy4[2],
@@ -1384,12 +1383,12 @@ pub mod ntrailer3 {
             let udot_y5 = solve(
                 &kkt_lu,
                 [
-                    adot_wy5[0] + gdot_uy5[0],
-                    adot_wy5[1] + gdot_uy5[1],
-                    adot_wy5[2] + gdot_uy5[2],
-                    adot_wy5[3] + gdot_uy5[3],
-                    adot_wy5[4] + gdot_uy5[4],
-                    adot_wy5[5] + gdot_uy5[5],
+                    gdot_uy5[0] + adot_wy5[0],
+                    gdot_uy5[1] + adot_wy5[1],
+                    gdot_uy5[2] + adot_wy5[2],
+                    gdot_uy5[3] + adot_wy5[3],
+                    gdot_uy5[4] + adot_wy5[4],
+                    gdot_uy5[5] + adot_wy5[5],
                     adot_uy5[0],
                     adot_uy5[1],
                     adot_uy5[2],
@@ -1429,12 +1428,12 @@ pub mod ntrailer3 {
             let udot_y6 = solve(
                 &kkt_lu,
                 [
-                    adot_wy6[0] + gdot_uy6[0],
-                    adot_wy6[1] + gdot_uy6[1],
-                    adot_wy6[2] + gdot_uy6[2],
-                    adot_wy6[3] + gdot_uy6[3],
-                    adot_wy6[4] + gdot_uy6[4],
-                    adot_wy6[5] + gdot_uy6[5],
+                    gdot_uy6[0] + adot_wy6[0],
+                    gdot_uy6[1] + adot_wy6[1],
+                    gdot_uy6[2] + adot_wy6[2],
+                    gdot_uy6[3] + adot_wy6[3],
+                    gdot_uy6[4] + adot_wy6[4],
+                    gdot_uy6[5] + adot_wy6[5],
                     adot_uy6[0],
                     adot_uy6[1],
                     adot_uy6[2],
@@ -1466,52 +1465,52 @@ pub mod ntrailer3 {
 
             let nabla_p_dstar_perp = rows([
                 [
-                    c_uy[0] + g_udot_y[0] - (gdot_uy[0] + g_u_c_ginv_y[0]),
-                    c_uy2[0] + g_udot_y2[0] - (gdot_uy2[0] + g_u_c_ginv_y2[0]),
-                    c_uy3[0] + g_udot_y3[0] - (gdot_uy3[0] + g_u_c_ginv_y3[0]),
-                    c_uy4[0] + g_udot_y4[0] - (g_u_c_ginv_y4[0] + gdot_uy4[0]),
-                    c_uy5[0] + g_udot_y5[0] - (gdot_uy5[0] + g_u_c_ginv_y5[0]),
-                    c_uy6[0] + g_udot_y6[0] - (gdot_uy6[0] + g_u_c_ginv_y6[0]),
+                    g_udot_y[0] + c_uy[0] - (gdot_uy[0] + g_u_c_ginv_y[0]),
+                    g_udot_y2[0] + c_uy2[0] - (gdot_uy2[0] + g_u_c_ginv_y2[0]),
+                    g_udot_y3[0] + c_uy3[0] - (gdot_uy3[0] + g_u_c_ginv_y3[0]),
+                    g_udot_y4[0] + c_uy4[0] - (gdot_uy4[0] + g_u_c_ginv_y4[0]),
+                    g_udot_y5[0] + c_uy5[0] - (gdot_uy5[0] + g_u_c_ginv_y5[0]),
+                    g_udot_y6[0] + c_uy6[0] - (gdot_uy6[0] + g_u_c_ginv_y6[0]),
                 ],
                 [
-                    c_uy[1] + g_udot_y[1] - (gdot_uy[1] + g_u_c_ginv_y[1]),
-                    c_uy2[1] + g_udot_y2[1] - (g_u_c_ginv_y2[1] + gdot_uy2[1]),
-                    c_uy3[1] + g_udot_y3[1] - (gdot_uy3[1] + g_u_c_ginv_y3[1]),
-                    c_uy4[1] + g_udot_y4[1] - (gdot_uy4[1] + g_u_c_ginv_y4[1]),
-                    c_uy5[1] + g_udot_y5[1] - (g_u_c_ginv_y5[1] + gdot_uy5[1]),
-                    c_uy6[1] + g_udot_y6[1] - (g_u_c_ginv_y6[1] + gdot_uy6[1]),
+                    g_udot_y[1] + c_uy[1] - (gdot_uy[1] + g_u_c_ginv_y[1]),
+                    g_udot_y2[1] + c_uy2[1] - (gdot_uy2[1] + g_u_c_ginv_y2[1]),
+                    g_udot_y3[1] + c_uy3[1] - (gdot_uy3[1] + g_u_c_ginv_y3[1]),
+                    g_udot_y4[1] + c_uy4[1] - (gdot_uy4[1] + g_u_c_ginv_y4[1]),
+                    g_udot_y5[1] + c_uy5[1] - (gdot_uy5[1] + g_u_c_ginv_y5[1]),
+                    g_udot_y6[1] + c_uy6[1] - (gdot_uy6[1] + g_u_c_ginv_y6[1]),
                 ],
                 [
-                    c_uy[2] + g_udot_y[2] - (gdot_uy[2] + g_u_c_ginv_y[2]),
-                    c_uy2[2] + g_udot_y2[2] - (gdot_uy2[2] + g_u_c_ginv_y2[2]),
-                    c_uy3[2] + g_udot_y3[2] - (g_u_c_ginv_y3[2] + gdot_uy3[2]),
-                    c_uy4[2] + g_udot_y4[2] - (g_u_c_ginv_y4[2] + gdot_uy4[2]),
-                    c_uy5[2] + g_udot_y5[2] - (gdot_uy5[2] + g_u_c_ginv_y5[2]),
-                    c_uy6[2] + g_udot_y6[2] - (g_u_c_ginv_y6[2] + gdot_uy6[2]),
+                    g_udot_y[2] + c_uy[2] - (gdot_uy[2] + g_u_c_ginv_y[2]),
+                    g_udot_y2[2] + c_uy2[2] - (gdot_uy2[2] + g_u_c_ginv_y2[2]),
+                    g_udot_y3[2] + c_uy3[2] - (gdot_uy3[2] + g_u_c_ginv_y3[2]),
+                    g_udot_y4[2] + c_uy4[2] - (gdot_uy4[2] + g_u_c_ginv_y4[2]),
+                    g_udot_y5[2] + c_uy5[2] - (gdot_uy5[2] + g_u_c_ginv_y5[2]),
+                    g_udot_y6[2] + c_uy6[2] - (gdot_uy6[2] + g_u_c_ginv_y6[2]),
                 ],
                 [
-                    c_uy[3] + g_udot_y[3] - (g_u_c_ginv_y[3] + gdot_uy[3]),
-                    c_uy2[3] + g_udot_y2[3] - (g_u_c_ginv_y2[3] + gdot_uy2[3]),
-                    c_uy3[3] + g_udot_y3[3] - (g_u_c_ginv_y3[3] + gdot_uy3[3]),
-                    c_uy4[3] + g_udot_y4[3] - (gdot_uy4[3] + g_u_c_ginv_y4[3]),
-                    c_uy5[3] + g_udot_y5[3] - (g_u_c_ginv_y5[3] + gdot_uy5[3]),
-                    c_uy6[3] + g_udot_y6[3] - (g_u_c_ginv_y6[3] + gdot_uy6[3]),
+                    g_udot_y[3] + c_uy[3] - (gdot_uy[3] + g_u_c_ginv_y[3]),
+                    g_udot_y2[3] + c_uy2[3] - (gdot_uy2[3] + g_u_c_ginv_y2[3]),
+                    g_udot_y3[3] + c_uy3[3] - (gdot_uy3[3] + g_u_c_ginv_y3[3]),
+                    g_udot_y4[3] + c_uy4[3] - (gdot_uy4[3] + g_u_c_ginv_y4[3]),
+                    g_udot_y5[3] + c_uy5[3] - (gdot_uy5[3] + g_u_c_ginv_y5[3]),
+                    g_udot_y6[3] + c_uy6[3] - (gdot_uy6[3] + g_u_c_ginv_y6[3]),
                 ],
                 [
-                    c_uy[4] + g_udot_y[4] - (g_u_c_ginv_y[4] + gdot_uy[4]),
-                    c_uy2[4] + g_udot_y2[4] - (gdot_uy2[4] + g_u_c_ginv_y2[4]),
-                    c_uy3[4] + g_udot_y3[4] - (gdot_uy3[4] + g_u_c_ginv_y3[4]),
-                    c_uy4[4] + g_udot_y4[4] - (g_u_c_ginv_y4[4] + gdot_uy4[4]),
-                    c_uy5[4] + g_udot_y5[4] - (g_u_c_ginv_y5[4] + gdot_uy5[4]),
-                    c_uy6[4] + g_udot_y6[4] - (gdot_uy6[4] + g_u_c_ginv_y6[4]),
+                    g_udot_y[4] + c_uy[4] - (gdot_uy[4] + g_u_c_ginv_y[4]),
+                    g_udot_y2[4] + c_uy2[4] - (gdot_uy2[4] + g_u_c_ginv_y2[4]),
+                    g_udot_y3[4] + c_uy3[4] - (gdot_uy3[4] + g_u_c_ginv_y3[4]),
+                    g_udot_y4[4] + c_uy4[4] - (gdot_uy4[4] + g_u_c_ginv_y4[4]),
+                    g_udot_y5[4] + c_uy5[4] - (gdot_uy5[4] + g_u_c_ginv_y5[4]),
+                    g_udot_y6[4] + c_uy6[4] - (gdot_uy6[4] + g_u_c_ginv_y6[4]),
                 ],
                 [
-                    c_uy[5] + g_udot_y[5] - (gdot_uy[5] + g_u_c_ginv_y[5]),
-                    c_uy2[5] + g_udot_y2[5] - (gdot_uy2[5] + g_u_c_ginv_y2[5]),
-                    c_uy3[5] + g_udot_y3[5] - (g_u_c_ginv_y3[5] + gdot_uy3[5]),
-                    c_uy4[5] + g_udot_y4[5] - (g_u_c_ginv_y4[5] + gdot_uy4[5]),
-                    c_uy5[5] + g_udot_y5[5] - (g_u_c_ginv_y5[5] + gdot_uy5[5]),
-                    c_uy6[5] + g_udot_y6[5] - (g_u_c_ginv_y6[5] + gdot_uy6[5]),
+                    g_udot_y[5] + c_uy[5] - (gdot_uy[5] + g_u_c_ginv_y[5]),
+                    g_udot_y2[5] + c_uy2[5] - (gdot_uy2[5] + g_u_c_ginv_y2[5]),
+                    g_udot_y3[5] + c_uy3[5] - (gdot_uy3[5] + g_u_c_ginv_y3[5]),
+                    g_udot_y4[5] + c_uy4[5] - (gdot_uy4[5] + g_u_c_ginv_y4[5]),
+                    g_udot_y5[5] + c_uy5[5] - (gdot_uy5[5] + g_u_c_ginv_y5[5]),
+                    g_udot_y6[5] + c_uy6[5] - (gdot_uy6[5] + g_u_c_ginv_y6[5]),
                 ],
             ]);
             finite("nabla_projection", &[nabla_p_dstar_perp.as_slice()])?;
@@ -1560,7 +1559,7 @@ pub mod ntrailer3 {
             let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
             let (s_th2, c_th2) = th2.sin_cos();
             let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
-            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2x_edx_0 = edx_dth2_0 * d * s_th2 + dp1x_edx_0;
             let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
             let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
@@ -1568,7 +1567,7 @@ pub mod ntrailer3 {
             let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
             let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
             let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
-            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2x_edy_0 = edy_dth2_0 * d * s_th2 + dp1x_edy_0;
             let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
             let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
@@ -1576,31 +1575,31 @@ pub mod ntrailer3 {
             let force_dth1_0 = -(dth1 * (dx * c_th1 + dy * s_th1) * inv_d);
             let dp1x_force_0 = force_dth1_0 * d * s_th1;
             let dp1y_force_0 = -(force_dth1_0 * d * c_th1);
-            let t_2aaed9 = dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
-            let force_dth2_0 = -(dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9
+            let t_2aaed9 = dth1 * (s_th2 * c_th1 - s_th1 * c_th2)
+                + dth2 * (s_th1 * c_th2 - s_th2 * c_th1);
+            let force_dth2_0 = -(dth2 * (dx * c_th2 + dy * s_th2) + d * dth1 * t_2aaed9
                 + (dp1x_force_0 * s_th2 - dp1y_force_0 * c_th2)) * inv_d;
-            let dp2x_force_0 = dp1x_force_0 + force_dth2_0 * d * s_th2;
+            let dp2x_force_0 = force_dth2_0 * d * s_th2 + dp1x_force_0;
             let dp2y_force_0 = dp1y_force_0 - force_dth2_0 * d * c_th2;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
-            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_93b47d = dth1 * t_efb0fa + dth3 * t_a5df52;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let force_dth3_0 = -(dp2x_force_0 * s_th3 - dp2y_force_0 * c_th3
-                + (d * (dth1 * t_93b47d + dth2 * t_09f138)
-                    + dth3 * (dy * s_th3 + dx * c_th3))) * inv_d;
-            let dp3x_force_0 = dp2x_force_0 + force_dth3_0 * d * s_th3;
+            let t_09f138 = dth2 * t_e7bb80 + dth3 * t_963bea;
+            let force_dth3_0 = -(dth3 * (dx * c_th3 + dy * s_th3)
+                + d * (dth1 * t_93b47d + dth2 * t_09f138)
+                + (dp2x_force_0 * s_th3 - dp2y_force_0 * c_th3)) * inv_d;
+            let dp3x_force_0 = force_dth3_0 * d * s_th3 + dp2x_force_0;
             let dp3y_force_0 = dp2y_force_0 - force_dth3_0 * d * c_th3;
             let adjp3y_force_0 = dp3y_force_0 * m;
             let adjp3x_force_0 = dp3x_force_0 * m;
-            let adjp2y_force_0 = adjp3y_force_0 + dp2y_force_0 * m;
-            let adjp2x_force_0 = adjp3x_force_0 + dp2x_force_0 * m;
-            let adjp1y_force_0 = adjp2y_force_0 + dp1y_force_0 * m;
-            let adjp1x_force_0 = adjp2x_force_0 + dp1x_force_0 * m;
-            let gforce3_0 = force_dth1_0 * j
-                + d * (adjp1x_force_0 * s_th1 - adjp1y_force_0 * c_th1);
+            let adjp2y_force_0 = dp2y_force_0 * m + adjp3y_force_0;
+            let adjp2x_force_0 = dp2x_force_0 * m + adjp3x_force_0;
+            let adjp1y_force_0 = dp1y_force_0 * m + adjp2y_force_0;
+            let adjp1x_force_0 = dp1x_force_0 * m + adjp2x_force_0;
+            let gforce3_0 = d * (adjp1x_force_0 * s_th1 - adjp1y_force_0 * c_th1)
+                + force_dth1_0 * j;
             let gforce4_0 = d * (adjp2x_force_0 * s_th2 - adjp2y_force_0 * c_th2)
                 + force_dth2_0 * j;
             let gforce5_0 = d * (adjp3x_force_0 * s_th3 - adjp3y_force_0 * c_th3)
@@ -1609,55 +1608,52 @@ pub mod ntrailer3 {
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
             let t_e0a8ad = 0.5 * m * (d * d)
-                * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138
-                    + dth2
-                        * -(2.0 * dth3 * t_e7bb80 + 2.0 * dth1 * (t_43079d - t_2e7c34)));
+                * (dth2 * -(2.0 * dth1 * (t_43079d - t_2e7c34) + 2.0 * dth3 * t_e7bb80)
+                    + 2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138);
             let t_bdebc7 = 0.5 * d * m
-                * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
-                    + 6.0 * (dth1 * dth1) * c_th1);
+                * (6.0 * (dth1 * dth1) * c_th1 + 4.0 * (dth2 * dth2) * c_th2
+                    + 2.0 * (dth3 * dth3) * c_th3);
             let t_5aa51b = 0.5 * m * (d * d)
-                * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5
-                    + dth1
-                        * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa));
+                * (dth1 * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa)
+                    + 2.0 * dth2 * t_99b0f5 + 2.0 * dth3 * t_93b47d);
             let t_52ad3f = 0.5 * m * (d * d)
-                * (2.0 * dth1 * t_93b47d
-                    + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
-                    + 2.0 * dth2 * t_09f138);
-            let t_2a4d68 = gamma_dx + edx_dth2_0 * (gamma_dth2 - (gforce4_0 + t_e0a8ad))
-                + edx_dth1_0 * (gamma_dth1 - (gforce3_0 + t_5aa51b))
-                + edx_dth3_0 * (gamma_dth3 - (t_52ad3f + gforce5_0))
+                * (dth3 * -(2.0 * dth1 * t_a5df52 + 2.0 * dth2 * t_963bea)
+                    + 2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138);
+            let t_2a4d68 = gamma_dx + edx_dth1_0 * (gamma_dth1 - (gforce3_0 + t_5aa51b))
+                + edx_dth2_0 * (gamma_dth2 - (gforce4_0 + t_e0a8ad))
+                + edx_dth3_0 * (gamma_dth3 - (gforce5_0 + t_52ad3f))
                 - (adjp1x_force_0 + t_bdebc7);
             let force_fwd_0 = t_2a4d68;
             let t_b2395e = 0.5 * d * m
-                * (4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
-                    + 6.0 * (dth1 * dth1) * s_th1);
+                * (6.0 * (dth1 * dth1) * s_th1 + 4.0 * (dth2 * dth2) * s_th2
+                    + 2.0 * (dth3 * dth3) * s_th3);
             let t_3772f8 = gamma_dy + edy_dth1_0 * (gamma_dth1 - (gforce3_0 + t_5aa51b))
                 + edy_dth2_0 * (gamma_dth2 - (gforce4_0 + t_e0a8ad))
-                + edy_dth3_0 * (gamma_dth3 - (t_52ad3f + gforce5_0))
-                - (t_b2395e + adjp1y_force_0 + rkkt_ldl[0] * t_2a4d68);
+                + edy_dth3_0 * (gamma_dth3 - (gforce5_0 + t_52ad3f))
+                - (rkkt_ldl[0] * t_2a4d68 + adjp1y_force_0 + t_b2395e);
             let force_fwd_1 = t_3772f8;
             let force_fwd_2 = gamma_dth0;
             let (s_th0, c_th0) = th0.sin_cos();
-            let force_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_ldl[1] * t_2a4d68
+            let force_fwd_3 = -(dth0 * (dx * c_th0 + dy * s_th0) + rkkt_ldl[1] * t_2a4d68
                 + rkkt_ldl[2] * t_3772f8);
             let t_010956 = force_fwd_1 * rkkt_ldl[4]
                 - force_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
             let force_0 = force_fwd_0 * rkkt_ldl[3]
-                - (force_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1] + rkkt_ldl[0] * t_010956);
+                - (rkkt_ldl[0] * t_010956 + force_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
             let force_1 = t_010956;
             let force_2 = force_fwd_2 * rkkt_ldl[5];
             let t_008ae4 = 3.0 * d * m * s_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
             let t_f4bf88 = d * m * s_th3;
-            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_7dea4c = 3.0 * m * (d * d) + j;
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_b8bdfb = m * (d * d) * t_62d425;
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_0cb26f = s_th1 * s_th3 + c_th3 * c_th1;
             let t_e76efe = m * (d * d) * t_0cb26f;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_5a72ba = 2.0 * m * (d * d) + j;
+            let t_77c205 = c_th3 * c_th2 + s_th2 * s_th3;
             let t_13e182 = m * (d * d) * t_77c205;
-            let t_6154fb = j + m * (d * d);
+            let t_6154fb = m * (d * d) + j;
             let metric_matrix = rows([
                 [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
                 [
@@ -1725,7 +1721,7 @@ pub mod ntrailer3 {
                     0.0,
                 ],
             ]);
-            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_a041c0 = d * (s_th1 * s_th1 + c_th1 * c_th1);
             let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
             let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
             let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
@@ -1833,25 +1829,27 @@ pub mod ntrailer3 {
                 &kkt_lu,
                 [
                     m
-                        * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                            + 4.0 * dx),
+                        * (4.0 * dx
+                            + d
+                                * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)),
                     m
                         * (4.0 * dy
                             + d
-                                * -(2.0 * dth2 * c_th2 + dth3 * c_th3
-                                    + 3.0 * dth1 * c_th1)),
+                                * -(3.0 * dth1 * c_th1 + 2.0 * dth2 * c_th2
+                                    + dth3 * c_th3)),
                     j * dth0,
-                    dth1 * t_7dea4c
-                        + m
-                            * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                                + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)),
-                    dth2 * t_5a72ba
-                        + m
-                            * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)),
                     m
-                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                            + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb,
+                        * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                            + d * d * (dth2 * t_62d425 + dth3 * t_0cb26f))
+                        + dth1 * t_7dea4c,
+                    m
+                        * (d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)
+                            + d * d * (dth1 * t_62d425 + dth3 * t_77c205))
+                        + dth2 * t_5a72ba,
+                    m
+                        * (d * (dx * s_th3 - dy * c_th3)
+                            + d * d * (dth1 * t_0cb26f + dth2 * t_77c205))
+                        + dth3 * t_6154fb,
                     0.0,
                     0.0,
                     0.0,
@@ -1865,12 +1863,12 @@ pub mod ntrailer3 {
             let udot_y = solve(
                 &kkt_lu,
                 [
-                    adot_wy[0] + gdot_uy[0],
-                    adot_wy[1] + gdot_uy[1],
-                    adot_wy[2] + gdot_uy[2],
-                    adot_wy[3] + gdot_uy[3],
-                    adot_wy[4] + gdot_uy[4],
-                    adot_wy[5] + gdot_uy[5],
+                    gdot_uy[0] + adot_wy[0],
+                    gdot_uy[1] + adot_wy[1],
+                    gdot_uy[2] + adot_wy[2],
+                    gdot_uy[3] + adot_wy[3],
+                    gdot_uy[4] + adot_wy[4],
+                    gdot_uy[5] + adot_wy[5],
                     adot_uy[0],
                     adot_uy[1],
                     adot_uy[2],
@@ -1899,29 +1897,28 @@ pub mod ntrailer3 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<6>(0);
 
-            let t_ee2a79 = force_dth1_0 + edy_dth1_0 * force_1 + edx_dth1_0 * force_0;
-            let t_e847f6 = force_dth3_0 + edx_dth3_0 * force_0 + edy_dth3_0 * force_1;
-            let t_36c4d4 = force_dth2_0 + edy_dth2_0 * force_1 + edx_dth2_0 * force_0;
+            let t_ee2a79 = edx_dth1_0 * force_0 + edy_dth1_0 * force_1 + force_dth1_0;
+            let t_e847f6 = edx_dth3_0 * force_0 + edy_dth3_0 * force_1 + force_dth3_0;
+            let t_36c4d4 = edx_dth2_0 * force_0 + edy_dth2_0 * force_1 + force_dth2_0;
             let paper = SVector::from([
-                -(c_uy[0] + g_udot_y[0] + gamma_dx
+                -(gamma_dx + g_udot_y[0] + c_uy[0]
                     - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
-                -(c_uy[1] + g_udot_y[1] + gamma_dy
-                    - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
-                -(c_uy[2] + g_udot_y[2] + gamma_dth0
-                    - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
-                -(c_uy[3] + g_udot_y[3] + gamma_dth1
-                    - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
-                -(c_uy[4] + g_udot_y[4] + gamma_dth2
-                    - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
-                -(c_uy[5] + g_udot_y[5] + gamma_dth3
+                -(gamma_dy + g_udot_y[1] + c_uy[1]
+                    - (g_u_gamma[1] + gdot_uy[1] + g_u_c_ginv_y[1])),
+                -(gamma_dth0 + g_udot_y[2] + c_uy[2]
+                    - (g_u_gamma[2] + gdot_uy[2] + g_u_c_ginv_y[2])),
+                -(gamma_dth1 + g_udot_y[3] + c_uy[3]
+                    - (g_u_gamma[3] + gdot_uy[3] + g_u_c_ginv_y[3])),
+                -(gamma_dth2 + g_udot_y[4] + c_uy[4]
+                    - (g_u_gamma[4] + gdot_uy[4] + g_u_c_ginv_y[4])),
+                -(gamma_dth3 + g_udot_y[5] + c_uy[5]
                     - (g_u_gamma[5] + gdot_uy[5] + g_u_c_ginv_y[5])),
             ]);
             let multiplier = SVector::from([
                 m
                     * (d
-                        * (3.0 * s_th1 * t_ee2a79 + s_th3 * t_e847f6
-                            + 2.0 * s_th2 * t_36c4d4) + 4.0 * force_0)
-                    - (gamma_dx - t_bdebc7),
+                        * (3.0 * s_th1 * t_ee2a79 + 2.0 * s_th2 * t_36c4d4
+                            + s_th3 * t_e847f6) + 4.0 * force_0) - (gamma_dx - t_bdebc7),
                 m
                     * (d
                         * -(3.0 * c_th1 * t_ee2a79 + 2.0 * c_th2 * t_36c4d4
@@ -1931,11 +1928,10 @@ pub mod ntrailer3 {
                     * (d * (3.0 * force_0 * s_th1 - 3.0 * force_1 * c_th1)
                         + d * d * (t_62d425 * t_36c4d4 + t_0cb26f * t_e847f6))
                     + t_7dea4c * t_ee2a79 - (gamma_dth1 - t_5aa51b),
-                t_5a72ba * t_36c4d4
-                    + m
-                        * (d * (2.0 * force_0 * s_th2 - 2.0 * force_1 * c_th2)
-                            + d * d * (t_62d425 * t_ee2a79 + t_e847f6 * t_77c205))
-                    - (gamma_dth2 - t_e0a8ad),
+                m
+                    * (d * (2.0 * force_0 * s_th2 - 2.0 * force_1 * c_th2)
+                        + d * d * (t_62d425 * t_ee2a79 + t_e847f6 * t_77c205))
+                    + t_5a72ba * t_36c4d4 - (gamma_dth2 - t_e0a8ad),
                 m
                     * (d * (force_0 * s_th3 - force_1 * c_th3)
                         + d * d * (t_0cb26f * t_ee2a79 + t_36c4d4 * t_77c205))
@@ -1992,7 +1988,7 @@ pub mod ntrailer3 {
             let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
             let (s_th2, c_th2) = th2.sin_cos();
             let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
-            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2x_edx_0 = edx_dth2_0 * d * s_th2 + dp1x_edx_0;
             let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
             let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
@@ -2000,7 +1996,7 @@ pub mod ntrailer3 {
             let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
             let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
             let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
-            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2x_edy_0 = edy_dth2_0 * d * s_th2 + dp1x_edy_0;
             let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
             let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
@@ -2008,86 +2004,86 @@ pub mod ntrailer3 {
             let t_a2ca4e = x + edx_dth1_0 * s_th1 + edx_dth2_0 * s_th2
                 + edx_dth3_0 * s_th3;
             let grad_fwd_0 = t_a2ca4e;
-            let t_42d028 = y + edy_dth3_0 * s_th3 + edy_dth1_0 * s_th1
-                + edy_dth2_0 * s_th2 - rkkt_ldl[0] * t_a2ca4e;
+            let t_42d028 = y + edy_dth1_0 * s_th1 + edy_dth2_0 * s_th2
+                + edy_dth3_0 * s_th3 - rkkt_ldl[0] * t_a2ca4e;
             let grad_fwd_1 = t_42d028;
             let s_th0 = th0.sin();
             let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_ldl[2] * t_42d028 + rkkt_ldl[1] * t_a2ca4e);
+            let grad_fwd_3 = -(rkkt_ldl[1] * t_a2ca4e + rkkt_ldl[2] * t_42d028);
             let t_489e99 = grad_fwd_1 * rkkt_ldl[4]
                 - grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
             let grad_0 = grad_fwd_0 * rkkt_ldl[3]
                 - (rkkt_ldl[0] * t_489e99 + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
             let grad_1 = t_489e99;
             let grad_2 = grad_fwd_2 * rkkt_ldl[5];
-            let t_3eb205 = edy_dth1_0 * grad_1 + edx_dth1_0 * grad_0;
-            let dp1x_grad_0 = grad_0 + d * s_th1 * t_3eb205;
+            let t_3eb205 = edx_dth1_0 * grad_0 + edy_dth1_0 * grad_1;
+            let dp1x_grad_0 = d * s_th1 * t_3eb205 + grad_0;
             let dp1y_grad_0 = grad_1 - d * c_th1 * t_3eb205;
             let t_798c10 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
-            let dp2x_grad_0 = dp1x_grad_0 + d * s_th2 * t_798c10;
+            let dp2x_grad_0 = d * s_th2 * t_798c10 + dp1x_grad_0;
             let dp2y_grad_0 = dp1y_grad_0 - d * c_th2 * t_798c10;
-            let t_38465c = edy_dth3_0 * grad_1 + edx_dth3_0 * grad_0;
-            let dp3x_grad_0 = dp2x_grad_0 + d * s_th3 * t_38465c;
+            let t_38465c = edx_dth3_0 * grad_0 + edy_dth3_0 * grad_1;
+            let dp3x_grad_0 = d * s_th3 * t_38465c + dp2x_grad_0;
             let dp3y_grad_0 = dp2y_grad_0 - d * c_th3 * t_38465c;
             let adjp3y_grad_0 = dp3y_grad_0 * m;
             let adjp3x_grad_0 = dp3x_grad_0 * m;
-            let adjp2y_grad_0 = adjp3y_grad_0 + dp2y_grad_0 * m;
-            let adjp2x_grad_0 = adjp3x_grad_0 + dp2x_grad_0 * m;
-            let adjp1y_grad_0 = adjp2y_grad_0 + dp1y_grad_0 * m;
-            let adjp1x_grad_0 = adjp2x_grad_0 + dp1x_grad_0 * m;
-            let adjp0y_grad_0 = adjp1y_grad_0 + grad_1 * m;
-            let adjp0x_grad_0 = adjp1x_grad_0 + grad_0 * m;
+            let adjp2y_grad_0 = dp2y_grad_0 * m + adjp3y_grad_0;
+            let adjp2x_grad_0 = dp2x_grad_0 * m + adjp3x_grad_0;
+            let adjp1y_grad_0 = dp1y_grad_0 * m + adjp2y_grad_0;
+            let adjp1x_grad_0 = dp1x_grad_0 * m + adjp2x_grad_0;
+            let adjp0y_grad_0 = grad_1 * m + adjp1y_grad_0;
+            let adjp0x_grad_0 = grad_0 * m + adjp1x_grad_0;
             let ggrad2_0 = grad_2 * j;
             let ggrad3_0 = d * (adjp1x_grad_0 * s_th1 - adjp1y_grad_0 * c_th1)
                 + j * t_3eb205;
             let ggrad4_0 = d * (adjp2x_grad_0 * s_th2 - adjp2y_grad_0 * c_th2)
                 + j * t_798c10;
-            let ggrad5_0 = j * t_38465c
-                + d * (adjp3x_grad_0 * s_th3 - adjp3y_grad_0 * c_th3);
+            let ggrad5_0 = d * (adjp3x_grad_0 * s_th3 - adjp3y_grad_0 * c_th3)
+                + j * t_38465c;
             let dp1x_v_0 = dx + d * dth1 * s_th1;
             let dp1y_v_0 = dy - d * dth1 * c_th1;
-            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2x_v_0 = d * dth2 * s_th2 + dp1x_v_0;
             let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
-            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3x_v_0 = d * dth3 * s_th3 + dp2x_v_0;
             let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
             let adjp3y_v_0 = dp3y_v_0 * m;
             let adjp3x_v_0 = dp3x_v_0 * m;
-            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
-            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
-            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
-            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
-            let adjp0y_v_0 = adjp1y_v_0 + m * dy;
-            let adjp0x_v_0 = adjp1x_v_0 + m * dx;
+            let adjp2y_v_0 = dp2y_v_0 * m + adjp3y_v_0;
+            let adjp2x_v_0 = dp2x_v_0 * m + adjp3x_v_0;
+            let adjp1y_v_0 = dp1y_v_0 * m + adjp2y_v_0;
+            let adjp1x_v_0 = dp1x_v_0 * m + adjp2x_v_0;
+            let adjp0y_v_0 = m * dy + adjp1y_v_0;
+            let adjp0x_v_0 = m * dx + adjp1x_v_0;
             let gv2_0 = j * dth0;
             let gv3_0 = j * dth1 + d * (adjp1x_v_0 * s_th1 - adjp1y_v_0 * c_th1);
-            let gv4_0 = d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2) + j * dth2;
+            let gv4_0 = j * dth2 + d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2);
             let gv5_0 = j * dth3 + d * (adjp3x_v_0 * s_th3 - adjp3y_v_0 * c_th3);
             let dp1x_z_0 = z_dx + d * z_dth1 * s_th1;
             let dp1y_z_0 = z_dy - d * z_dth1 * c_th1;
-            let dp2x_z_0 = dp1x_z_0 + d * z_dth2 * s_th2;
+            let dp2x_z_0 = d * z_dth2 * s_th2 + dp1x_z_0;
             let dp2y_z_0 = dp1y_z_0 - d * z_dth2 * c_th2;
-            let dp3x_z_0 = dp2x_z_0 + d * z_dth3 * s_th3;
+            let dp3x_z_0 = d * z_dth3 * s_th3 + dp2x_z_0;
             let dp3y_z_0 = dp2y_z_0 - d * z_dth3 * c_th3;
             let adjp3y_z_0 = dp3y_z_0 * m;
             let adjp3x_z_0 = dp3x_z_0 * m;
-            let adjp2y_z_0 = adjp3y_z_0 + dp2y_z_0 * m;
-            let adjp2x_z_0 = adjp3x_z_0 + dp2x_z_0 * m;
-            let adjp1y_z_0 = adjp2y_z_0 + dp1y_z_0 * m;
-            let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
-            let adjp0y_z_0 = adjp1y_z_0 + m * z_dy;
-            let adjp0x_z_0 = adjp1x_z_0 + m * z_dx;
+            let adjp2y_z_0 = dp2y_z_0 * m + adjp3y_z_0;
+            let adjp2x_z_0 = dp2x_z_0 * m + adjp3x_z_0;
+            let adjp1y_z_0 = dp1y_z_0 * m + adjp2y_z_0;
+            let adjp1x_z_0 = dp1x_z_0 * m + adjp2x_z_0;
+            let adjp0y_z_0 = m * z_dy + adjp1y_z_0;
+            let adjp0x_z_0 = m * z_dx + adjp1x_z_0;
             let gz2_0 = j * z_dth0;
             let gz3_0 = j * z_dth1 + d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1);
             let gz4_0 = j * z_dth2 + d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2);
             let gz5_0 = j * z_dth3 + d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3);
 
             let gamma_2 = SVector::from([
-                -(adjp0x_z_0 * ki + adjp0x_grad_0 * kp + adjp0x_v_0 * kd),
-                -(adjp0y_grad_0 * kp + adjp0y_z_0 * ki + adjp0y_v_0 * kd),
-                -(gv2_0 * kd + ggrad2_0 * kp + gz2_0 * ki),
-                -(gv3_0 * kd + gz3_0 * ki + ggrad3_0 * kp),
+                -(adjp0x_grad_0 * kp + adjp0x_v_0 * kd + adjp0x_z_0 * ki),
+                -(adjp0y_grad_0 * kp + adjp0y_v_0 * kd + adjp0y_z_0 * ki),
+                -(ggrad2_0 * kp + gv2_0 * kd + gz2_0 * ki),
+                -(ggrad3_0 * kp + gv3_0 * kd + gz3_0 * ki),
                 -(ggrad4_0 * kp + gv4_0 * kd + gz4_0 * ki),
-                -(gv5_0 * kd + gz5_0 * ki + ggrad5_0 * kp),
+                -(ggrad5_0 * kp + gv5_0 * kd + gz5_0 * ki),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -2134,29 +2130,29 @@ pub mod ntrailer3 {
             let dp1x_v_0 = dx + d * dth1 * s_th1;
             let dp1y_v_0 = dy - d * dth1 * c_th1;
             let (s_th2, c_th2) = th2.sin_cos();
-            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2x_v_0 = d * dth2 * s_th2 + dp1x_v_0;
             let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3x_v_0 = d * dth3 * s_th3 + dp2x_v_0;
             let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
             let adjp3y_v_0 = dp3y_v_0 * m;
             let adjp3x_v_0 = dp3x_v_0 * m;
-            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
-            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
-            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
-            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
+            let adjp2y_v_0 = dp2y_v_0 * m + adjp3y_v_0;
+            let adjp2x_v_0 = dp2x_v_0 * m + adjp3x_v_0;
+            let adjp1y_v_0 = dp1y_v_0 * m + adjp2y_v_0;
+            let adjp1x_v_0 = dp1x_v_0 * m + adjp2x_v_0;
             let dp1x_z_0 = z_dx + d * z_dth1 * s_th1;
             let dp1y_z_0 = z_dy - d * z_dth1 * c_th1;
-            let dp2x_z_0 = dp1x_z_0 + d * z_dth2 * s_th2;
+            let dp2x_z_0 = d * z_dth2 * s_th2 + dp1x_z_0;
             let dp2y_z_0 = dp1y_z_0 - d * z_dth2 * c_th2;
-            let dp3x_z_0 = dp2x_z_0 + d * z_dth3 * s_th3;
+            let dp3x_z_0 = d * z_dth3 * s_th3 + dp2x_z_0;
             let dp3y_z_0 = dp2y_z_0 - d * z_dth3 * c_th3;
             let adjp3y_z_0 = dp3y_z_0 * m;
             let adjp3x_z_0 = dp3x_z_0 * m;
-            let adjp2y_z_0 = adjp3y_z_0 + dp2y_z_0 * m;
-            let adjp2x_z_0 = adjp3x_z_0 + dp2x_z_0 * m;
-            let adjp1y_z_0 = adjp2y_z_0 + dp1y_z_0 * m;
-            let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
+            let adjp2y_z_0 = dp2y_z_0 * m + adjp3y_z_0;
+            let adjp2x_z_0 = dp2x_z_0 * m + adjp3x_z_0;
+            let adjp1y_z_0 = dp1y_z_0 * m + adjp2y_z_0;
+            let adjp1x_z_0 = dp1x_z_0 * m + adjp2x_z_0;
             let t_b9fea9 = d * dth1 * z_dth1 * c_th1;
             let dp1x_z_tv_0 = t_b9fea9;
             let t_2ec04d = d * dth2 * z_dth2 * c_th2;
@@ -2164,14 +2160,14 @@ pub mod ntrailer3 {
             let t_d9becd = d * dth3 * z_dth3 * c_th3;
             let dp3x_z_tv_0 = dp2x_z_tv_0 + t_d9becd;
             let adjp3x_z_tv_0 = dp3x_z_tv_0 * m;
-            let adjp2x_z_tv_0 = adjp3x_z_tv_0 + dp2x_z_tv_0 * m;
-            let adjp1x_z_tv_0 = adjp2x_z_tv_0 + dp1x_z_tv_0 * m;
+            let adjp2x_z_tv_0 = dp2x_z_tv_0 * m + adjp3x_z_tv_0;
+            let adjp1x_z_tv_0 = dp1x_z_tv_0 * m + adjp2x_z_tv_0;
             let dp1x_v_tz_0 = t_b9fea9;
             let dp2x_v_tz_0 = dp1x_v_tz_0 + t_2ec04d;
             let dp3x_v_tz_0 = dp2x_v_tz_0 + t_d9becd;
             let adjp3x_v_tz_0 = dp3x_v_tz_0 * m;
-            let adjp2x_v_tz_0 = adjp3x_v_tz_0 + dp2x_v_tz_0 * m;
-            let adjp1x_v_tz_0 = adjp2x_v_tz_0 + dp1x_v_tz_0 * m;
+            let adjp2x_v_tz_0 = dp2x_v_tz_0 * m + adjp3x_v_tz_0;
+            let adjp1x_v_tz_0 = dp1x_v_tz_0 * m + adjp2x_v_tz_0;
             let t_b8c891 = d * dth1 * z_dth1 * s_th1;
             let dp1y_z_tv_0 = t_b8c891;
             let t_58c92d = d * dth2 * z_dth2 * s_th2;
@@ -2179,44 +2175,44 @@ pub mod ntrailer3 {
             let t_336598 = d * dth3 * z_dth3 * s_th3;
             let dp3y_z_tv_0 = dp2y_z_tv_0 + t_336598;
             let adjp3y_z_tv_0 = dp3y_z_tv_0 * m;
-            let adjp2y_z_tv_0 = adjp3y_z_tv_0 + dp2y_z_tv_0 * m;
-            let adjp1y_z_tv_0 = adjp2y_z_tv_0 + dp1y_z_tv_0 * m;
+            let adjp2y_z_tv_0 = dp2y_z_tv_0 * m + adjp3y_z_tv_0;
+            let adjp1y_z_tv_0 = dp1y_z_tv_0 * m + adjp2y_z_tv_0;
             let dp1y_v_tz_0 = t_b8c891;
             let dp2y_v_tz_0 = dp1y_v_tz_0 + t_58c92d;
             let dp3y_v_tz_0 = dp2y_v_tz_0 + t_336598;
             let adjp3y_v_tz_0 = dp3y_v_tz_0 * m;
-            let adjp2y_v_tz_0 = adjp3y_v_tz_0 + dp2y_v_tz_0 * m;
-            let adjp1y_v_tz_0 = adjp2y_v_tz_0 + dp1y_v_tz_0 * m;
+            let adjp2y_v_tz_0 = dp2y_v_tz_0 * m + adjp3y_v_tz_0;
+            let adjp1y_v_tz_0 = dp1y_v_tz_0 * m + adjp2y_v_tz_0;
             let t_7ffec6 = dth1 * (adjp1y_z_0 * s_th1 + adjp1x_z_0 * c_th1);
             let gz3_tv_0 = d
                 * (adjp1x_z_tv_0 * s_th1 + t_7ffec6 - adjp1y_z_tv_0 * c_th1);
             let t_521e39 = z_dth1 * (adjp1y_v_0 * s_th1 + adjp1x_v_0 * c_th1);
             let gv3_tz_0 = d
-                * (t_521e39 + adjp1x_v_tz_0 * s_th1 - adjp1y_v_tz_0 * c_th1);
+                * (adjp1x_v_tz_0 * s_th1 + t_521e39 - adjp1y_v_tz_0 * c_th1);
             let t_95a840 = dth2 * (adjp2y_z_0 * s_th2 + adjp2x_z_0 * c_th2);
             let gz4_tv_0 = d
                 * (adjp2x_z_tv_0 * s_th2 + t_95a840 - adjp2y_z_tv_0 * c_th2);
             let t_92d688 = z_dth2 * (adjp2y_v_0 * s_th2 + adjp2x_v_0 * c_th2);
             let gv4_tz_0 = d
                 * (adjp2x_v_tz_0 * s_th2 + t_92d688 - adjp2y_v_tz_0 * c_th2);
-            let t_3182e9 = dth3 * (adjp3x_z_0 * c_th3 + adjp3y_z_0 * s_th3);
+            let t_3182e9 = dth3 * (adjp3y_z_0 * s_th3 + adjp3x_z_0 * c_th3);
             let gz5_tv_0 = d
                 * (adjp3x_z_tv_0 * s_th3 + t_3182e9 - adjp3y_z_tv_0 * c_th3);
-            let t_a9b276 = z_dth3 * (adjp3x_v_0 * c_th3 + adjp3y_v_0 * s_th3);
+            let t_a9b276 = z_dth3 * (adjp3y_v_0 * s_th3 + adjp3x_v_0 * c_th3);
             let gv5_tz_0 = d
                 * (adjp3x_v_tz_0 * s_th3 + t_a9b276 - adjp3y_v_tz_0 * c_th3);
             let edx_dth1_0 = -(s_th1 * inv_d);
             let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
             let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
             let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
-            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2x_edx_0 = edx_dth2_0 * d * s_th2 + dp1x_edx_0;
             let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
             let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
             let edy_dth1_0 = c_th1 * inv_d;
             let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
             let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
             let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
-            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2x_edy_0 = edy_dth2_0 * d * s_th2 + dp1x_edy_0;
             let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
             let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
@@ -2225,51 +2221,51 @@ pub mod ntrailer3 {
                 + dp1x_z_tv_0 * s_th1 - dp1y_z_tv_0 * c_th1) * inv_d);
             let dp1x_zdot_0 = zdot_dth1_0 * d * s_th1;
             let dp1y_zdot_0 = -(zdot_dth1_0 * d * c_th1);
-            let zdot_dth2_0 = -(dp1x_zdot_0 * s_th2 - dp1y_zdot_0 * c_th2
-                + (dp2x_z_tv_0 * s_th2 + dth2 * (dp2y_z_0 * s_th2 + dp2x_z_0 * c_th2)
-                    - dp2y_z_tv_0 * c_th2)) * inv_d;
-            let dp2x_zdot_0 = dp1x_zdot_0 + zdot_dth2_0 * d * s_th2;
+            let zdot_dth2_0 = -(dth2 * (dp2x_z_0 * c_th2 + dp2y_z_0 * s_th2)
+                + dp2x_z_tv_0 * s_th2 - dp2y_z_tv_0 * c_th2
+                + (dp1x_zdot_0 * s_th2 - dp1y_zdot_0 * c_th2)) * inv_d;
+            let dp2x_zdot_0 = zdot_dth2_0 * d * s_th2 + dp1x_zdot_0;
             let dp2y_zdot_0 = dp1y_zdot_0 - zdot_dth2_0 * d * c_th2;
-            let zdot_dth3_0 = -(dp2x_zdot_0 * s_th3 - dp2y_zdot_0 * c_th3
-                + (dth3 * (dp3y_z_0 * s_th3 + dp3x_z_0 * c_th3) + dp3x_z_tv_0 * s_th3
-                    - dp3y_z_tv_0 * c_th3)) * inv_d;
-            let dp3x_zdot_0 = dp2x_zdot_0 + zdot_dth3_0 * d * s_th3;
+            let zdot_dth3_0 = -(dth3 * (dp3x_z_0 * c_th3 + dp3y_z_0 * s_th3)
+                + dp3x_z_tv_0 * s_th3 - dp3y_z_tv_0 * c_th3
+                + (dp2x_zdot_0 * s_th3 - dp2y_zdot_0 * c_th3)) * inv_d;
+            let dp3x_zdot_0 = zdot_dth3_0 * d * s_th3 + dp2x_zdot_0;
             let dp3y_zdot_0 = dp2y_zdot_0 - zdot_dth3_0 * d * c_th3;
             let adjp3y_zdot_0 = dp3y_zdot_0 * m;
             let adjp3x_zdot_0 = dp3x_zdot_0 * m;
-            let adjp2y_zdot_0 = adjp3y_zdot_0 + dp2y_zdot_0 * m;
-            let adjp2x_zdot_0 = adjp3x_zdot_0 + dp2x_zdot_0 * m;
-            let adjp1y_zdot_0 = adjp2y_zdot_0 + dp1y_zdot_0 * m;
-            let adjp1x_zdot_0 = adjp2x_zdot_0 + dp1x_zdot_0 * m;
-            let gzdot3_0 = zdot_dth1_0 * j
-                + d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1);
+            let adjp2y_zdot_0 = dp2y_zdot_0 * m + adjp3y_zdot_0;
+            let adjp2x_zdot_0 = dp2x_zdot_0 * m + adjp3x_zdot_0;
+            let adjp1y_zdot_0 = dp1y_zdot_0 * m + adjp2y_zdot_0;
+            let adjp1x_zdot_0 = dp1x_zdot_0 * m + adjp2x_zdot_0;
+            let gzdot3_0 = d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1)
+                + zdot_dth1_0 * j;
             let gzdot4_0 = d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2)
                 + zdot_dth2_0 * j;
-            let gzdot5_0 = zdot_dth3_0 * j
-                + d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3);
+            let gzdot5_0 = d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3)
+                + zdot_dth3_0 * j;
             let t_048c13 = s_th1
-                - (gzdot3_0 + 0.5 * (gv3_tz_0 + gz3_tv_0 - d * (t_521e39 + t_7ffec6)));
+                - (0.5 * (gz3_tv_0 + gv3_tz_0 - d * (t_7ffec6 + t_521e39)) + gzdot3_0);
             let t_6e85bf = s_th2
-                - (gzdot4_0 + 0.5 * (gv4_tz_0 + gz4_tv_0 - d * (t_95a840 + t_92d688)));
+                - (0.5 * (gz4_tv_0 + gv4_tz_0 - d * (t_95a840 + t_92d688)) + gzdot4_0);
             let t_48b798 = s_th3
-                - (0.5 * (gv5_tz_0 + gz5_tv_0 - d * (t_a9b276 + t_3182e9)) + gzdot5_0);
+                - (0.5 * (gz5_tv_0 + gv5_tz_0 - d * (t_3182e9 + t_a9b276)) + gzdot5_0);
             let t_bd145d = x + edx_dth1_0 * t_048c13 + edx_dth2_0 * t_6e85bf
                 + edx_dth3_0 * t_48b798
-                - (adjp1x_zdot_0 + 0.5 * (adjp1x_v_tz_0 + adjp1x_z_tv_0));
+                - (0.5 * (adjp1x_z_tv_0 + adjp1x_v_tz_0) + adjp1x_zdot_0);
             let zdot_fwd_0 = t_bd145d;
-            let t_d3a770 = y + edy_dth1_0 * t_048c13 + edy_dth3_0 * t_48b798
-                + edy_dth2_0 * t_6e85bf
-                - (rkkt_ldl[0] * t_bd145d + 0.5 * (adjp1y_v_tz_0 + adjp1y_z_tv_0)
+            let t_d3a770 = y + edy_dth1_0 * t_048c13 + edy_dth2_0 * t_6e85bf
+                + edy_dth3_0 * t_48b798
+                - (0.5 * (adjp1y_z_tv_0 + adjp1y_v_tz_0) + rkkt_ldl[0] * t_bd145d
                     + adjp1y_zdot_0);
             let zdot_fwd_1 = t_d3a770;
             let (s_th0, c_th0) = th0.sin_cos();
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_ldl[1] * t_bd145d + rkkt_ldl[2] * t_d3a770
-                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let zdot_fwd_3 = -(dth0 * (z_dx * c_th0 + z_dy * s_th0)
+                + rkkt_ldl[1] * t_bd145d + rkkt_ldl[2] * t_d3a770);
             let t_ac9df6 = rkkt_ldl[4] * zdot_fwd_1
                 - rkkt_ldl[6] * rkkt_ldl[2] * zdot_fwd_3;
             let zdot_0 = rkkt_ldl[3] * zdot_fwd_0
-                - (rkkt_ldl[6] * rkkt_ldl[1] * zdot_fwd_3 + rkkt_ldl[0] * t_ac9df6);
+                - (rkkt_ldl[0] * t_ac9df6 + rkkt_ldl[6] * rkkt_ldl[1] * zdot_fwd_3);
             let zdot_1 = t_ac9df6;
             let zdot_2 = rkkt_ldl[5] * zdot_fwd_2;
 
@@ -2277,9 +2273,9 @@ pub mod ntrailer3 {
                 zdot_0,
                 zdot_1,
                 zdot_2,
-                zdot_dth1_0 + edy_dth1_0 * zdot_1 + edx_dth1_0 * zdot_0,
-                zdot_dth2_0 + edy_dth2_0 * zdot_1 + edx_dth2_0 * zdot_0,
-                zdot_dth3_0 + edy_dth3_0 * zdot_1 + edx_dth3_0 * zdot_0,
+                edx_dth1_0 * zdot_0 + edy_dth1_0 * zdot_1 + zdot_dth1_0,
+                edx_dth2_0 * zdot_0 + edy_dth2_0 * zdot_1 + zdot_dth2_0,
+                edx_dth3_0 * zdot_0 + edy_dth3_0 * zdot_1 + zdot_dth3_0,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -2354,183 +2350,182 @@ pub mod ntrailer3 {
             let dp1x_v_0 = dx + d * dth1 * s_th1;
             let dp1y_v_0 = dy - d * dth1 * c_th1;
             let (s_th2, c_th2) = th2.sin_cos();
-            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2x_v_0 = d * dth2 * s_th2 + dp1x_v_0;
             let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3x_v_0 = d * dth3 * s_th3 + dp2x_v_0;
             let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
             let adjp3y_v_0 = dp3y_v_0 * m;
             let adjp3x_v_0 = dp3x_v_0 * m;
-            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
-            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
-            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
-            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
-            let adjp0y_v_0 = adjp1y_v_0 + m * dy;
-            let adjp0x_v_0 = adjp1x_v_0 + m * dx;
+            let adjp2y_v_0 = dp2y_v_0 * m + adjp3y_v_0;
+            let adjp2x_v_0 = dp2x_v_0 * m + adjp3x_v_0;
+            let adjp1y_v_0 = dp1y_v_0 * m + adjp2y_v_0;
+            let adjp1x_v_0 = dp1x_v_0 * m + adjp2x_v_0;
+            let adjp0y_v_0 = m * dy + adjp1y_v_0;
+            let adjp0x_v_0 = m * dx + adjp1x_v_0;
             let gv2_0 = j * dth0;
             let gv3_0 = j * dth1 + d * (adjp1x_v_0 * s_th1 - adjp1y_v_0 * c_th1);
-            let gv4_0 = d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2) + j * dth2;
+            let gv4_0 = j * dth2 + d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2);
             let gv5_0 = j * dth3 + d * (adjp3x_v_0 * s_th3 - adjp3y_v_0 * c_th3);
             let dp1x_z_0 = z_dx + d * z_dth1 * s_th1;
             let dp1y_z_0 = z_dy - d * z_dth1 * c_th1;
-            let dp2x_z_0 = dp1x_z_0 + d * z_dth2 * s_th2;
+            let dp2x_z_0 = d * z_dth2 * s_th2 + dp1x_z_0;
             let dp2y_z_0 = dp1y_z_0 - d * z_dth2 * c_th2;
-            let dp3x_z_0 = dp2x_z_0 + d * z_dth3 * s_th3;
+            let dp3x_z_0 = d * z_dth3 * s_th3 + dp2x_z_0;
             let dp3y_z_0 = dp2y_z_0 - d * z_dth3 * c_th3;
             let adjp3y_z_0 = dp3y_z_0 * m;
             let adjp3x_z_0 = dp3x_z_0 * m;
-            let adjp2y_z_0 = adjp3y_z_0 + dp2y_z_0 * m;
-            let adjp2x_z_0 = adjp3x_z_0 + dp2x_z_0 * m;
-            let adjp1y_z_0 = adjp2y_z_0 + dp1y_z_0 * m;
-            let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
-            let adjp0y_z_0 = adjp1y_z_0 + m * z_dy;
-            let adjp0x_z_0 = adjp1x_z_0 + m * z_dx;
+            let adjp2y_z_0 = dp2y_z_0 * m + adjp3y_z_0;
+            let adjp2x_z_0 = dp2x_z_0 * m + adjp3x_z_0;
+            let adjp1y_z_0 = dp1y_z_0 * m + adjp2y_z_0;
+            let adjp1x_z_0 = dp1x_z_0 * m + adjp2x_z_0;
+            let adjp0y_z_0 = m * z_dy + adjp1y_z_0;
+            let adjp0x_z_0 = m * z_dx + adjp1x_z_0;
             let gz2_0 = j * z_dth0;
-            let gz3_0 = d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1) + j * z_dth1;
+            let gz3_0 = j * z_dth1 + d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1);
             let gz4_0 = j * z_dth2 + d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2);
             let gz5_0 = j * z_dth3 + d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3);
             let dp1x_v_tv_0 = d * (dth1 * dth1) * c_th1;
-            let dp2x_v_tv_0 = dp1x_v_tv_0 + d * (dth2 * dth2) * c_th2;
-            let dp3x_v_tv_0 = dp2x_v_tv_0 + d * (dth3 * dth3) * c_th3;
+            let dp2x_v_tv_0 = d * (dth2 * dth2) * c_th2 + dp1x_v_tv_0;
+            let dp3x_v_tv_0 = d * (dth3 * dth3) * c_th3 + dp2x_v_tv_0;
             let adjp3x_v_tv_0 = dp3x_v_tv_0 * m;
-            let adjp2x_v_tv_0 = adjp3x_v_tv_0 + dp2x_v_tv_0 * m;
-            let adjp1x_v_tv_0 = adjp2x_v_tv_0 + dp1x_v_tv_0 * m;
+            let adjp2x_v_tv_0 = dp2x_v_tv_0 * m + adjp3x_v_tv_0;
+            let adjp1x_v_tv_0 = dp1x_v_tv_0 * m + adjp2x_v_tv_0;
             let dp1y_v_tv_0 = d * (dth1 * dth1) * s_th1;
-            let dp2y_v_tv_0 = dp1y_v_tv_0 + d * (dth2 * dth2) * s_th2;
-            let dp3y_v_tv_0 = dp2y_v_tv_0 + d * (dth3 * dth3) * s_th3;
+            let dp2y_v_tv_0 = d * (dth2 * dth2) * s_th2 + dp1y_v_tv_0;
+            let dp3y_v_tv_0 = d * (dth3 * dth3) * s_th3 + dp2y_v_tv_0;
             let adjp3y_v_tv_0 = dp3y_v_tv_0 * m;
-            let adjp2y_v_tv_0 = adjp3y_v_tv_0 + dp2y_v_tv_0 * m;
-            let adjp1y_v_tv_0 = adjp2y_v_tv_0 + dp1y_v_tv_0 * m;
+            let adjp2y_v_tv_0 = dp2y_v_tv_0 * m + adjp3y_v_tv_0;
+            let adjp1y_v_tv_0 = dp1y_v_tv_0 * m + adjp2y_v_tv_0;
             let t_a1b1f5 = adjp1y_v_0 * s_th1 + adjp1x_v_0 * c_th1;
             let gv3_tv_0 = d
-                * (adjp1x_v_tv_0 * s_th1 + dth1 * t_a1b1f5 - adjp1y_v_tv_0 * c_th1);
-            let t_41905e = adjp2x_v_0 * c_th2 + adjp2y_v_0 * s_th2;
+                * (dth1 * t_a1b1f5 + adjp1x_v_tv_0 * s_th1 - adjp1y_v_tv_0 * c_th1);
+            let t_41905e = adjp2y_v_0 * s_th2 + adjp2x_v_0 * c_th2;
             let gv4_tv_0 = d
                 * (dth2 * t_41905e + adjp2x_v_tv_0 * s_th2 - adjp2y_v_tv_0 * c_th2);
-            let t_285f59 = adjp3x_v_0 * c_th3 + adjp3y_v_0 * s_th3;
+            let t_285f59 = adjp3y_v_0 * s_th3 + adjp3x_v_0 * c_th3;
             let gv5_tv_0 = d
-                * (adjp3x_v_tv_0 * s_th3 + dth3 * t_285f59 - adjp3y_v_tv_0 * c_th3);
+                * (dth3 * t_285f59 + adjp3x_v_tv_0 * s_th3 - adjp3y_v_tv_0 * c_th3);
             let edx_dth1_0 = -(s_th1 * inv_d);
             let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
             let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
             let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
-            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2x_edx_0 = edx_dth2_0 * d * s_th2 + dp1x_edx_0;
             let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
             let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
             let edy_dth1_0 = c_th1 * inv_d;
             let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
             let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
             let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
-            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2x_edy_0 = edy_dth2_0 * d * s_th2 + dp1x_edy_0;
             let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
             let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
-            let dp3x_edx_0 = dp2x_edx_0 + edx_dth3_0 * d * s_th3;
+            let dp3x_edx_0 = edx_dth3_0 * d * s_th3 + dp2x_edx_0;
             let dp3y_edx_0 = dp2y_edx_0 - edx_dth3_0 * d * c_th3;
             let adjp3y_edx_0 = dp3y_edx_0 * m;
             let adjp3x_edx_0 = dp3x_edx_0 * m;
-            let adjp2y_edx_0 = adjp3y_edx_0 + dp2y_edx_0 * m;
-            let adjp2x_edx_0 = adjp3x_edx_0 + dp2x_edx_0 * m;
-            let adjp1y_edx_0 = adjp2y_edx_0 + dp1y_edx_0 * m;
-            let adjp1x_edx_0 = adjp2x_edx_0 + dp1x_edx_0 * m;
-            let adjp0x_edx_0 = adjp1x_edx_0 + m;
-            let gedx3_0 = edx_dth1_0 * j
-                + d * (adjp1x_edx_0 * s_th1 - adjp1y_edx_0 * c_th1);
-            let gedx4_0 = edx_dth2_0 * j
-                + d * (adjp2x_edx_0 * s_th2 - adjp2y_edx_0 * c_th2);
+            let adjp2y_edx_0 = dp2y_edx_0 * m + adjp3y_edx_0;
+            let adjp2x_edx_0 = dp2x_edx_0 * m + adjp3x_edx_0;
+            let adjp1y_edx_0 = dp1y_edx_0 * m + adjp2y_edx_0;
+            let adjp1x_edx_0 = dp1x_edx_0 * m + adjp2x_edx_0;
+            let adjp0x_edx_0 = m + adjp1x_edx_0;
+            let gedx3_0 = d * (adjp1x_edx_0 * s_th1 - adjp1y_edx_0 * c_th1)
+                + edx_dth1_0 * j;
+            let gedx4_0 = d * (adjp2x_edx_0 * s_th2 - adjp2y_edx_0 * c_th2)
+                + edx_dth2_0 * j;
             let gedx5_0 = d * (adjp3x_edx_0 * s_th3 - adjp3y_edx_0 * c_th3)
                 + edx_dth3_0 * j;
-            let dp3x_edy_0 = dp2x_edy_0 + edy_dth3_0 * d * s_th3;
+            let dp3x_edy_0 = edy_dth3_0 * d * s_th3 + dp2x_edy_0;
             let dp3y_edy_0 = dp2y_edy_0 - edy_dth3_0 * d * c_th3;
             let adjp3y_edy_0 = dp3y_edy_0 * m;
             let adjp3x_edy_0 = dp3x_edy_0 * m;
-            let adjp2y_edy_0 = adjp3y_edy_0 + dp2y_edy_0 * m;
-            let adjp2x_edy_0 = adjp3x_edy_0 + dp2x_edy_0 * m;
-            let adjp1y_edy_0 = adjp2y_edy_0 + dp1y_edy_0 * m;
-            let adjp1x_edy_0 = adjp2x_edy_0 + dp1x_edy_0 * m;
-            let adjp0y_edy_0 = adjp1y_edy_0 + m;
-            let gedy3_0 = edy_dth1_0 * j
-                + d * (adjp1x_edy_0 * s_th1 - adjp1y_edy_0 * c_th1);
+            let adjp2y_edy_0 = dp2y_edy_0 * m + adjp3y_edy_0;
+            let adjp2x_edy_0 = dp2x_edy_0 * m + adjp3x_edy_0;
+            let adjp1y_edy_0 = dp1y_edy_0 * m + adjp2y_edy_0;
+            let adjp1x_edy_0 = dp1x_edy_0 * m + adjp2x_edy_0;
+            let adjp0y_edy_0 = m + adjp1y_edy_0;
+            let gedy3_0 = d * (adjp1x_edy_0 * s_th1 - adjp1y_edy_0 * c_th1)
+                + edy_dth1_0 * j;
             let gedy4_0 = d * (adjp2x_edy_0 * s_th2 - adjp2y_edy_0 * c_th2)
                 + edy_dth2_0 * j;
-            let gedy5_0 = edy_dth3_0 * j
-                + d * (adjp3x_edy_0 * s_th3 - adjp3y_edy_0 * c_th3);
-            let rkkt_d0_0 = adjp0x_edx_0 + edx_dth1_0 * gedx3_0 + edx_dth3_0 * gedx5_0
-                + edx_dth2_0 * gedx4_0;
+            let gedy5_0 = d * (adjp3x_edy_0 * s_th3 - adjp3y_edy_0 * c_th3)
+                + edy_dth3_0 * j;
+            let rkkt_d0_0 = edx_dth1_0 * gedx3_0 + edx_dth2_0 * gedx4_0
+                + edx_dth3_0 * gedx5_0 + adjp0x_edx_0;
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let rkkt_l0_0 = rkkt_dinv0_0
-                * (adjp1x_edy_0 + edx_dth3_0 * gedy5_0 + edx_dth2_0 * gedy4_0
-                    + edx_dth1_0 * gedy3_0);
+                * (edx_dth1_0 * gedy3_0 + edx_dth2_0 * gedy4_0 + edx_dth3_0 * gedy5_0
+                    + adjp1x_edy_0);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = adjp0y_edy_0 + edy_dth1_0 * gedy3_0 + edy_dth2_0 * gedy4_0
-                + edy_dth3_0 * gedy5_0 - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_d1_0 = edy_dth1_0 * gedy3_0 + edy_dth2_0 * gedy4_0
+                + edy_dth3_0 * gedy5_0 + adjp0y_edy_0
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
+                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
-            let vdot_dth1_0 = -((dp1x_v_tv_0 * s_th1
-                + dth1 * (dp1x_v_0 * c_th1 + dp1y_v_0 * s_th1) - dp1y_v_tv_0 * c_th1)
-                * inv_d);
+            let vdot_dth1_0 = -((dth1 * (dp1x_v_0 * c_th1 + dp1y_v_0 * s_th1)
+                + dp1x_v_tv_0 * s_th1 - dp1y_v_tv_0 * c_th1) * inv_d);
             let dp1x_vdot_0 = vdot_dth1_0 * d * s_th1;
             let dp1y_vdot_0 = -(vdot_dth1_0 * d * c_th1);
-            let vdot_dth2_0 = -(dp2x_v_tv_0 * s_th2
-                + dth2 * (dp2y_v_0 * s_th2 + dp2x_v_0 * c_th2) - dp2y_v_tv_0 * c_th2
+            let vdot_dth2_0 = -(dth2 * (dp2x_v_0 * c_th2 + dp2y_v_0 * s_th2)
+                + dp2x_v_tv_0 * s_th2 - dp2y_v_tv_0 * c_th2
                 + (dp1x_vdot_0 * s_th2 - dp1y_vdot_0 * c_th2)) * inv_d;
-            let dp2x_vdot_0 = dp1x_vdot_0 + vdot_dth2_0 * d * s_th2;
+            let dp2x_vdot_0 = vdot_dth2_0 * d * s_th2 + dp1x_vdot_0;
             let dp2y_vdot_0 = dp1y_vdot_0 - vdot_dth2_0 * d * c_th2;
-            let vdot_dth3_0 = -(dp2x_vdot_0 * s_th3 - dp2y_vdot_0 * c_th3
-                + (dp3x_v_tv_0 * s_th3 + dth3 * (dp3y_v_0 * s_th3 + dp3x_v_0 * c_th3)
-                    - dp3y_v_tv_0 * c_th3)) * inv_d;
-            let dp3x_vdot_0 = dp2x_vdot_0 + vdot_dth3_0 * d * s_th3;
+            let vdot_dth3_0 = -(dth3 * (dp3x_v_0 * c_th3 + dp3y_v_0 * s_th3)
+                + dp3x_v_tv_0 * s_th3 - dp3y_v_tv_0 * c_th3
+                + (dp2x_vdot_0 * s_th3 - dp2y_vdot_0 * c_th3)) * inv_d;
+            let dp3x_vdot_0 = vdot_dth3_0 * d * s_th3 + dp2x_vdot_0;
             let dp3y_vdot_0 = dp2y_vdot_0 - vdot_dth3_0 * d * c_th3;
             let adjp3y_vdot_0 = dp3y_vdot_0 * m;
             let adjp3x_vdot_0 = dp3x_vdot_0 * m;
-            let adjp2y_vdot_0 = adjp3y_vdot_0 + dp2y_vdot_0 * m;
-            let adjp2x_vdot_0 = adjp3x_vdot_0 + dp2x_vdot_0 * m;
-            let adjp1y_vdot_0 = adjp2y_vdot_0 + dp1y_vdot_0 * m;
-            let adjp1x_vdot_0 = adjp2x_vdot_0 + dp1x_vdot_0 * m;
-            let gvdot3_0 = vdot_dth1_0 * j
-                + d * (adjp1x_vdot_0 * s_th1 - adjp1y_vdot_0 * c_th1);
+            let adjp2y_vdot_0 = dp2y_vdot_0 * m + adjp3y_vdot_0;
+            let adjp2x_vdot_0 = dp2x_vdot_0 * m + adjp3x_vdot_0;
+            let adjp1y_vdot_0 = dp1y_vdot_0 * m + adjp2y_vdot_0;
+            let adjp1x_vdot_0 = dp1x_vdot_0 * m + adjp2x_vdot_0;
+            let gvdot3_0 = d * (adjp1x_vdot_0 * s_th1 - adjp1y_vdot_0 * c_th1)
+                + vdot_dth1_0 * j;
             let gvdot4_0 = d * (adjp2x_vdot_0 * s_th2 - adjp2y_vdot_0 * c_th2)
                 + vdot_dth2_0 * j;
-            let gvdot5_0 = vdot_dth3_0 * j
-                + d * (adjp3x_vdot_0 * s_th3 - adjp3y_vdot_0 * c_th3);
+            let gvdot5_0 = d * (adjp3x_vdot_0 * s_th3 - adjp3y_vdot_0 * c_th3)
+                + vdot_dth3_0 * j;
             let t_c85cce = d_dth3
                 - (gv5_tv_0
                     - 0.5 * d * dth3
-                        * (2.0 * adjp3x_v_0 * c_th3 + 2.0 * adjp3y_v_0 * s_th3)
+                        * (2.0 * adjp3y_v_0 * s_th3 + 2.0 * adjp3x_v_0 * c_th3)
                     + kp * s_th3 + gv5_0 * kd + gz5_0 * ki + gvdot5_0);
             let t_9e39d4 = d_dth1
-                - (gz3_0 * ki + gv3_0 * kd
-                    + (gv3_tv_0
-                        - 0.5 * d * dth1
-                            * (2.0 * adjp1y_v_0 * s_th1 + 2.0 * adjp1x_v_0 * c_th1))
-                    + gvdot3_0 + kp * s_th1);
+                - (gv3_tv_0
+                    - 0.5 * d * dth1
+                        * (2.0 * adjp1y_v_0 * s_th1 + 2.0 * adjp1x_v_0 * c_th1)
+                    + kp * s_th1 + gv3_0 * kd + gz3_0 * ki + gvdot3_0);
             let t_0b44db = d_dth2
                 - (gv4_tv_0
                     - 0.5 * d * dth2
-                        * (2.0 * adjp2x_v_0 * c_th2 + 2.0 * adjp2y_v_0 * s_th2)
-                    + gz4_0 * ki + gv4_0 * kd + kp * s_th2 + gvdot4_0);
-            let t_3d59b7 = d_dx + edx_dth3_0 * t_c85cce + edx_dth1_0 * t_9e39d4
-                + edx_dth2_0 * t_0b44db
-                - (adjp1x_v_tv_0 + adjp0x_v_0 * kd + adjp1x_vdot_0 + adjp0x_z_0 * ki
-                    + kp * x);
+                        * (2.0 * adjp2y_v_0 * s_th2 + 2.0 * adjp2x_v_0 * c_th2)
+                    + kp * s_th2 + gv4_0 * kd + gz4_0 * ki + gvdot4_0);
+            let t_3d59b7 = d_dx + edx_dth1_0 * t_9e39d4 + edx_dth2_0 * t_0b44db
+                + edx_dth3_0 * t_c85cce
+                - (kp * x + adjp0x_v_0 * kd + adjp0x_z_0 * ki + adjp1x_v_tv_0
+                    + adjp1x_vdot_0);
             let vdot_fwd_0 = t_3d59b7;
-            let t_a1b997 = d_dy + edy_dth2_0 * t_0b44db + edy_dth3_0 * t_c85cce
-                + edy_dth1_0 * t_9e39d4
-                - (adjp1y_vdot_0 + adjp0y_z_0 * ki + adjp0y_v_0 * kd
-                    + rkkt_l0_0 * t_3d59b7 + adjp1y_v_tv_0 + kp * y);
+            let t_a1b997 = d_dy + edy_dth1_0 * t_9e39d4 + edy_dth2_0 * t_0b44db
+                + edy_dth3_0 * t_c85cce
+                - (kp * y + adjp0y_v_0 * kd + adjp0y_z_0 * ki + adjp1y_v_tv_0
+                    + rkkt_l0_0 * t_3d59b7 + adjp1y_vdot_0);
             let vdot_fwd_1 = t_a1b997;
             let vdot_fwd_2 = d_dth0 - (kp * s_th0 + gv2_0 * kd + gz2_0 * ki);
-            let vdot_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_a1b997
-                + rkkt_l0_1 * t_3d59b7);
+            let vdot_fwd_3 = -(dth0 * (dx * c_th0 + dy * s_th0) + rkkt_l0_1 * t_3d59b7
+                + rkkt_l1_0 * t_a1b997);
             let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1
                 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
             let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
-                - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
+                - (rkkt_l0_0 * t_2589d8 + rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3);
             let vdot_1 = t_2589d8;
             let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
             let t_b9fea9 = d * dth1 * z_dth1 * c_th1;
@@ -2540,14 +2535,14 @@ pub mod ntrailer3 {
             let t_d9becd = d * dth3 * z_dth3 * c_th3;
             let dp3x_z_tv_0 = dp2x_z_tv_0 + t_d9becd;
             let adjp3x_z_tv_0 = dp3x_z_tv_0 * m;
-            let adjp2x_z_tv_0 = adjp3x_z_tv_0 + dp2x_z_tv_0 * m;
-            let adjp1x_z_tv_0 = adjp2x_z_tv_0 + dp1x_z_tv_0 * m;
+            let adjp2x_z_tv_0 = dp2x_z_tv_0 * m + adjp3x_z_tv_0;
+            let adjp1x_z_tv_0 = dp1x_z_tv_0 * m + adjp2x_z_tv_0;
             let dp1x_v_tz_0 = t_b9fea9;
             let dp2x_v_tz_0 = dp1x_v_tz_0 + t_2ec04d;
             let dp3x_v_tz_0 = dp2x_v_tz_0 + t_d9becd;
             let adjp3x_v_tz_0 = dp3x_v_tz_0 * m;
-            let adjp2x_v_tz_0 = adjp3x_v_tz_0 + dp2x_v_tz_0 * m;
-            let adjp1x_v_tz_0 = adjp2x_v_tz_0 + dp1x_v_tz_0 * m;
+            let adjp2x_v_tz_0 = dp2x_v_tz_0 * m + adjp3x_v_tz_0;
+            let adjp1x_v_tz_0 = dp1x_v_tz_0 * m + adjp2x_v_tz_0;
             let t_b8c891 = d * dth1 * z_dth1 * s_th1;
             let dp1y_z_tv_0 = t_b8c891;
             let t_58c92d = d * dth2 * z_dth2 * s_th2;
@@ -2555,80 +2550,80 @@ pub mod ntrailer3 {
             let t_336598 = d * dth3 * z_dth3 * s_th3;
             let dp3y_z_tv_0 = dp2y_z_tv_0 + t_336598;
             let adjp3y_z_tv_0 = dp3y_z_tv_0 * m;
-            let adjp2y_z_tv_0 = adjp3y_z_tv_0 + dp2y_z_tv_0 * m;
-            let adjp1y_z_tv_0 = adjp2y_z_tv_0 + dp1y_z_tv_0 * m;
+            let adjp2y_z_tv_0 = dp2y_z_tv_0 * m + adjp3y_z_tv_0;
+            let adjp1y_z_tv_0 = dp1y_z_tv_0 * m + adjp2y_z_tv_0;
             let dp1y_v_tz_0 = t_b8c891;
             let dp2y_v_tz_0 = dp1y_v_tz_0 + t_58c92d;
             let dp3y_v_tz_0 = dp2y_v_tz_0 + t_336598;
             let adjp3y_v_tz_0 = dp3y_v_tz_0 * m;
-            let adjp2y_v_tz_0 = adjp3y_v_tz_0 + dp2y_v_tz_0 * m;
-            let adjp1y_v_tz_0 = adjp2y_v_tz_0 + dp1y_v_tz_0 * m;
+            let adjp2y_v_tz_0 = dp2y_v_tz_0 * m + adjp3y_v_tz_0;
+            let adjp1y_v_tz_0 = dp1y_v_tz_0 * m + adjp2y_v_tz_0;
             let t_a2ca4d = dth1 * (adjp1y_z_0 * s_th1 + adjp1x_z_0 * c_th1);
             let gz3_tv_0 = d
-                * (t_a2ca4d + adjp1x_z_tv_0 * s_th1 - adjp1y_z_tv_0 * c_th1);
+                * (adjp1x_z_tv_0 * s_th1 + t_a2ca4d - adjp1y_z_tv_0 * c_th1);
             let gv3_tz_0 = d
-                * (adjp1x_v_tz_0 * s_th1 + z_dth1 * t_a1b1f5 - adjp1y_v_tz_0 * c_th1);
+                * (z_dth1 * t_a1b1f5 + adjp1x_v_tz_0 * s_th1 - adjp1y_v_tz_0 * c_th1);
             let t_e14fa9 = dth2 * (adjp2y_z_0 * s_th2 + adjp2x_z_0 * c_th2);
             let gz4_tv_0 = d
-                * (t_e14fa9 + adjp2x_z_tv_0 * s_th2 - adjp2y_z_tv_0 * c_th2);
+                * (adjp2x_z_tv_0 * s_th2 + t_e14fa9 - adjp2y_z_tv_0 * c_th2);
             let gv4_tz_0 = d
-                * (adjp2x_v_tz_0 * s_th2 + z_dth2 * t_41905e - adjp2y_v_tz_0 * c_th2);
+                * (z_dth2 * t_41905e + adjp2x_v_tz_0 * s_th2 - adjp2y_v_tz_0 * c_th2);
             let t_7f27f6 = dth3 * (adjp3y_z_0 * s_th3 + adjp3x_z_0 * c_th3);
             let gz5_tv_0 = d
                 * (adjp3x_z_tv_0 * s_th3 + t_7f27f6 - adjp3y_z_tv_0 * c_th3);
             let gv5_tz_0 = d
-                * (adjp3x_v_tz_0 * s_th3 + z_dth3 * t_285f59 - adjp3y_v_tz_0 * c_th3);
-            let zdot_dth1_0 = -((dth1 * (dp1y_z_0 * s_th1 + dp1x_z_0 * c_th1)
+                * (z_dth3 * t_285f59 + adjp3x_v_tz_0 * s_th3 - adjp3y_v_tz_0 * c_th3);
+            let zdot_dth1_0 = -((dth1 * (dp1x_z_0 * c_th1 + dp1y_z_0 * s_th1)
                 + dp1x_z_tv_0 * s_th1 - dp1y_z_tv_0 * c_th1) * inv_d);
             let dp1x_zdot_0 = zdot_dth1_0 * d * s_th1;
             let dp1y_zdot_0 = -(zdot_dth1_0 * d * c_th1);
-            let zdot_dth2_0 = -(dp2x_z_tv_0 * s_th2
-                + dth2 * (dp2x_z_0 * c_th2 + dp2y_z_0 * s_th2) - dp2y_z_tv_0 * c_th2
+            let zdot_dth2_0 = -(dth2 * (dp2x_z_0 * c_th2 + dp2y_z_0 * s_th2)
+                + dp2x_z_tv_0 * s_th2 - dp2y_z_tv_0 * c_th2
                 + (dp1x_zdot_0 * s_th2 - dp1y_zdot_0 * c_th2)) * inv_d;
-            let dp2x_zdot_0 = dp1x_zdot_0 + zdot_dth2_0 * d * s_th2;
+            let dp2x_zdot_0 = zdot_dth2_0 * d * s_th2 + dp1x_zdot_0;
             let dp2y_zdot_0 = dp1y_zdot_0 - zdot_dth2_0 * d * c_th2;
-            let zdot_dth3_0 = -(dp2x_zdot_0 * s_th3 - dp2y_zdot_0 * c_th3
-                + (dth3 * (dp3x_z_0 * c_th3 + dp3y_z_0 * s_th3) + dp3x_z_tv_0 * s_th3
-                    - dp3y_z_tv_0 * c_th3)) * inv_d;
-            let dp3x_zdot_0 = dp2x_zdot_0 + zdot_dth3_0 * d * s_th3;
+            let zdot_dth3_0 = -(dth3 * (dp3x_z_0 * c_th3 + dp3y_z_0 * s_th3)
+                + dp3x_z_tv_0 * s_th3 - dp3y_z_tv_0 * c_th3
+                + (dp2x_zdot_0 * s_th3 - dp2y_zdot_0 * c_th3)) * inv_d;
+            let dp3x_zdot_0 = zdot_dth3_0 * d * s_th3 + dp2x_zdot_0;
             let dp3y_zdot_0 = dp2y_zdot_0 - zdot_dth3_0 * d * c_th3;
             let adjp3y_zdot_0 = dp3y_zdot_0 * m;
             let adjp3x_zdot_0 = dp3x_zdot_0 * m;
-            let adjp2y_zdot_0 = adjp3y_zdot_0 + dp2y_zdot_0 * m;
-            let adjp2x_zdot_0 = adjp3x_zdot_0 + dp2x_zdot_0 * m;
-            let adjp1y_zdot_0 = adjp2y_zdot_0 + dp1y_zdot_0 * m;
-            let adjp1x_zdot_0 = adjp2x_zdot_0 + dp1x_zdot_0 * m;
+            let adjp2y_zdot_0 = dp2y_zdot_0 * m + adjp3y_zdot_0;
+            let adjp2x_zdot_0 = dp2x_zdot_0 * m + adjp3x_zdot_0;
+            let adjp1y_zdot_0 = dp1y_zdot_0 * m + adjp2y_zdot_0;
+            let adjp1x_zdot_0 = dp1x_zdot_0 * m + adjp2x_zdot_0;
             let gzdot3_0 = d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1)
                 + zdot_dth1_0 * j;
-            let gzdot4_0 = zdot_dth2_0 * j
-                + d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2);
-            let gzdot5_0 = zdot_dth3_0 * j
-                + d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3);
+            let gzdot4_0 = d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2)
+                + zdot_dth2_0 * j;
+            let gzdot5_0 = d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3)
+                + zdot_dth3_0 * j;
             let t_7bed64 = s_th1
-                - (gzdot3_0
-                    + 0.5 * (gv3_tz_0 + gz3_tv_0 - d * (z_dth1 * t_a1b1f5 + t_a2ca4d)));
+                - (0.5 * (gz3_tv_0 + gv3_tz_0 - d * (z_dth1 * t_a1b1f5 + t_a2ca4d))
+                    + gzdot3_0);
             let t_f80f54 = s_th3
-                - (gzdot5_0
-                    + 0.5 * (gv5_tz_0 + gz5_tv_0 - d * (t_7f27f6 + z_dth3 * t_285f59)));
+                - (0.5 * (gz5_tv_0 + gv5_tz_0 - d * (z_dth3 * t_285f59 + t_7f27f6))
+                    + gzdot5_0);
             let t_9cb96b = s_th2
-                - (0.5 * (gv4_tz_0 + gz4_tv_0 - d * (t_e14fa9 + z_dth2 * t_41905e))
+                - (0.5 * (gz4_tv_0 + gv4_tz_0 - d * (z_dth2 * t_41905e + t_e14fa9))
                     + gzdot4_0);
-            let t_eba25d = x + edx_dth1_0 * t_7bed64 + edx_dth3_0 * t_f80f54
-                + edx_dth2_0 * t_9cb96b
-                - (0.5 * (adjp1x_v_tz_0 + adjp1x_z_tv_0) + adjp1x_zdot_0);
+            let t_eba25d = x + edx_dth1_0 * t_7bed64 + edx_dth2_0 * t_9cb96b
+                + edx_dth3_0 * t_f80f54
+                - (0.5 * (adjp1x_z_tv_0 + adjp1x_v_tz_0) + adjp1x_zdot_0);
             let zdot_fwd_0 = t_eba25d;
-            let t_2dd96d = y + edy_dth3_0 * t_f80f54 + edy_dth1_0 * t_7bed64
-                + edy_dth2_0 * t_9cb96b
-                - (0.5 * (adjp1y_v_tz_0 + adjp1y_z_tv_0) + rkkt_l0_0 * t_eba25d
+            let t_2dd96d = y + edy_dth1_0 * t_7bed64 + edy_dth2_0 * t_9cb96b
+                + edy_dth3_0 * t_f80f54
+                - (rkkt_l0_0 * t_eba25d + 0.5 * (adjp1y_z_tv_0 + adjp1y_v_tz_0)
                     + adjp1y_zdot_0);
             let zdot_fwd_1 = t_2dd96d;
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l0_1 * t_eba25d + rkkt_l1_0 * t_2dd96d
-                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let zdot_fwd_3 = -(dth0 * (z_dx * c_th0 + z_dy * s_th0)
+                + rkkt_l0_1 * t_eba25d + rkkt_l1_0 * t_2dd96d);
             let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1
                 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
-                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_84e563);
+                - (rkkt_l0_0 * t_84e563 + rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3);
             let zdot_1 = t_84e563;
             let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
@@ -2636,17 +2631,17 @@ pub mod ntrailer3 {
                 vdot_0,
                 vdot_1,
                 vdot_2,
-                vdot_dth1_0 + edy_dth1_0 * vdot_1 + edx_dth1_0 * vdot_0,
-                vdot_dth2_0 + edy_dth2_0 * vdot_1 + edx_dth2_0 * vdot_0,
-                vdot_dth3_0 + edx_dth3_0 * vdot_0 + edy_dth3_0 * vdot_1,
+                edx_dth1_0 * vdot_0 + edy_dth1_0 * vdot_1 + vdot_dth1_0,
+                edx_dth2_0 * vdot_0 + edy_dth2_0 * vdot_1 + vdot_dth2_0,
+                edx_dth3_0 * vdot_0 + edy_dth3_0 * vdot_1 + vdot_dth3_0,
             ]);
             let z_dot = SVector::from([
                 zdot_0,
                 zdot_1,
                 zdot_2,
-                zdot_dth1_0 + edy_dth1_0 * zdot_1 + edx_dth1_0 * zdot_0,
-                zdot_dth2_0 + edx_dth2_0 * zdot_0 + edy_dth2_0 * zdot_1,
-                zdot_dth3_0 + edx_dth3_0 * zdot_0 + edy_dth3_0 * zdot_1,
+                edx_dth1_0 * zdot_0 + edy_dth1_0 * zdot_1 + zdot_dth1_0,
+                edx_dth2_0 * zdot_0 + edy_dth2_0 * zdot_1 + zdot_dth2_0,
+                edx_dth3_0 * zdot_0 + edy_dth3_0 * zdot_1 + zdot_dth3_0,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -2674,35 +2669,35 @@ pub mod ntrailer3 {
             let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_0cb26f = s_th1 * s_th3 + c_th3 * c_th1;
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let kinetic = 0.5
                 * (m
                     * (dx
-                        * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                            + 4.0 * dx)
+                        * (4.0 * dx
+                            + d
+                                * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3))
                         + dy
                             * (4.0 * dy
                                 + d
-                                    * -(2.0 * dth2 * c_th2 + dth3 * c_th3
-                                        + 3.0 * dth1 * c_th1)))
+                                    * -(3.0 * dth1 * c_th1 + 2.0 * dth2 * c_th2
+                                        + dth3 * c_th3)))
                     + dth1
-                        * (dth1 * (j + 3.0 * m * (d * d))
-                            + m
-                                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
-                    + j * (dth0 * dth0)
+                        * (m
+                            * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                                + d * d * (dth2 * t_62d425 + dth3 * t_0cb26f))
+                            + dth1 * (3.0 * m * (d * d) + j))
                     + dth2
-                        * (dth2 * (j + 2.0 * m * (d * d))
-                            + m
-                                * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                        * (m
+                            * (d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)
+                                + d * d * (dth1 * t_62d425 + dth3 * t_77c205))
+                            + dth2 * (2.0 * m * (d * d) + j))
                     + dth3
                         * (m
-                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                                + d * (dx * s_th3 - dy * c_th3))
-                            + dth3 * (j + m * (d * d))));
+                            * (d * (dx * s_th3 - dy * c_th3)
+                                + d * d * (dth1 * t_0cb26f + dth2 * t_77c205))
+                            + dth3 * (m * (d * d) + j)) + j * (dth0 * dth0));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -2776,61 +2771,61 @@ pub mod ntrailer3 {
             let dp1x_v_0 = dx + d * dth1 * s_th1;
             let dp1y_v_0 = dy - d * dth1 * c_th1;
             let (s_th2, c_th2) = th2.sin_cos();
-            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2x_v_0 = d * dth2 * s_th2 + dp1x_v_0;
             let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3x_v_0 = d * dth3 * s_th3 + dp2x_v_0;
             let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
             let adjp3y_v_0 = dp3y_v_0 * m;
             let adjp3x_v_0 = dp3x_v_0 * m;
-            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
-            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
-            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
-            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
-            let adjp0y_v_0 = adjp1y_v_0 + m * dy;
-            let adjp0x_v_0 = adjp1x_v_0 + m * dx;
+            let adjp2y_v_0 = dp2y_v_0 * m + adjp3y_v_0;
+            let adjp2x_v_0 = dp2x_v_0 * m + adjp3x_v_0;
+            let adjp1y_v_0 = dp1y_v_0 * m + adjp2y_v_0;
+            let adjp1x_v_0 = dp1x_v_0 * m + adjp2x_v_0;
+            let adjp0y_v_0 = m * dy + adjp1y_v_0;
+            let adjp0x_v_0 = m * dx + adjp1x_v_0;
             let gv2_0 = j * dth0;
             let gv3_0 = j * dth1 + d * (adjp1x_v_0 * s_th1 - adjp1y_v_0 * c_th1);
             let gv4_0 = j * dth2 + d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2);
             let gv5_0 = j * dth3 + d * (adjp3x_v_0 * s_th3 - adjp3y_v_0 * c_th3);
             let dp1x_z_0 = z_dx + d * z_dth1 * s_th1;
             let dp1y_z_0 = z_dy - d * z_dth1 * c_th1;
-            let dp2x_z_0 = dp1x_z_0 + d * z_dth2 * s_th2;
+            let dp2x_z_0 = d * z_dth2 * s_th2 + dp1x_z_0;
             let dp2y_z_0 = dp1y_z_0 - d * z_dth2 * c_th2;
-            let dp3x_z_0 = dp2x_z_0 + d * z_dth3 * s_th3;
+            let dp3x_z_0 = d * z_dth3 * s_th3 + dp2x_z_0;
             let dp3y_z_0 = dp2y_z_0 - d * z_dth3 * c_th3;
             let adjp3y_z_0 = dp3y_z_0 * m;
             let adjp3x_z_0 = dp3x_z_0 * m;
-            let adjp2y_z_0 = adjp3y_z_0 + dp2y_z_0 * m;
-            let adjp2x_z_0 = adjp3x_z_0 + dp2x_z_0 * m;
-            let adjp1y_z_0 = adjp2y_z_0 + dp1y_z_0 * m;
-            let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
-            let adjp0y_z_0 = adjp1y_z_0 + m * z_dy;
-            let adjp0x_z_0 = adjp1x_z_0 + m * z_dx;
+            let adjp2y_z_0 = dp2y_z_0 * m + adjp3y_z_0;
+            let adjp2x_z_0 = dp2x_z_0 * m + adjp3x_z_0;
+            let adjp1y_z_0 = dp1y_z_0 * m + adjp2y_z_0;
+            let adjp1x_z_0 = dp1x_z_0 * m + adjp2x_z_0;
+            let adjp0y_z_0 = m * z_dy + adjp1y_z_0;
+            let adjp0x_z_0 = m * z_dx + adjp1x_z_0;
             let gz2_0 = j * z_dth0;
             let gz3_0 = j * z_dth1 + d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1);
-            let gz4_0 = d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2) + j * z_dth2;
+            let gz4_0 = j * z_dth2 + d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2);
             let gz5_0 = j * z_dth3 + d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3);
 
             let c_th0 = th0.cos();
-            let w = 0.5 * w_gamma
-                * (gz5_0 * z_dth3 + gz2_0 * z_dth0 + gz3_0 * z_dth1 + adjp0x_z_0 * z_dx
-                    + gz4_0 * z_dth2 + adjp0y_z_0 * z_dy)
-                + w_sigma
-                    * (p_dstar_d_v[3] * z_dth1 + p_dstar_d_v[2] * z_dth0
-                        + p_dstar_d_v[1] * z_dy + p_dstar_d_v[5] * z_dth3
-                        + p_dstar_d_v[4] * z_dth2 + p_dstar_d_v[0] * z_dx)
-                + w_beta
-                    * (gv4_0 * z_dth2 + adjp0x_v_0 * z_dx + adjp0y_v_0 * z_dy
-                        + gv3_0 * z_dth1 + gv2_0 * z_dth0 + gv5_0 * z_dth3)
+            let w = kp * (4.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th2 + c_th3 + c_th0))
                 + w_alpha
-                    * (p_dstar_d_v[2] * dth0 + p_dstar_d_v[4] * dth2
-                        + p_dstar_d_v[0] * dx + p_dstar_d_v[3] * dth1
-                        + p_dstar_d_v[1] * dy + p_dstar_d_v[5] * dth3)
+                    * (p_dstar_d_v[0] * dx + p_dstar_d_v[1] * dy + p_dstar_d_v[2] * dth0
+                        + p_dstar_d_v[3] * dth1 + p_dstar_d_v[4] * dth2
+                        + p_dstar_d_v[5] * dth3)
                 + 0.5
-                    * (gv2_0 * dth0 + gv5_0 * dth3 + adjp0y_v_0 * dy + adjp0x_v_0 * dx
-                        + gv3_0 * dth1 + gv4_0 * dth2)
-                + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
+                    * (adjp0x_v_0 * dx + adjp0y_v_0 * dy + gv2_0 * dth0 + gv3_0 * dth1
+                        + gv4_0 * dth2 + gv5_0 * dth3)
+                + 0.5 * w_gamma
+                    * (adjp0x_z_0 * z_dx + adjp0y_z_0 * z_dy + gz2_0 * z_dth0
+                        + gz3_0 * z_dth1 + gz4_0 * z_dth2 + gz5_0 * z_dth3)
+                + w_sigma
+                    * (p_dstar_d_v[0] * z_dx + p_dstar_d_v[1] * z_dy
+                        + p_dstar_d_v[2] * z_dth0 + p_dstar_d_v[3] * z_dth1
+                        + p_dstar_d_v[4] * z_dth2 + p_dstar_d_v[5] * z_dth3)
+                + w_beta
+                    * (adjp0x_v_0 * z_dx + adjp0y_v_0 * z_dy + gv2_0 * z_dth0
+                        + gv3_0 * z_dth1 + gv4_0 * z_dth2 + gv5_0 * z_dth3);
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -2887,19 +2882,19 @@ pub mod ntrailer3 {
             let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_7dea4c = 3.0 * m * (d * d) + j;
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_b8bdfb = m * (d * d) * t_62d425;
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_0cb26f = s_th1 * s_th3 + c_th3 * c_th1;
             let t_e76efe = m * (d * d) * t_0cb26f;
-            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_a041c0 = d * (s_th1 * s_th1 + c_th1 * c_th1);
             let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
-            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5a72ba = 2.0 * m * (d * d) + j;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_13e182 = m * (d * d) * t_77c205;
-            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
-            let t_6154fb = j + m * (d * d);
-            let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
+            let t_c2ea81 = d * (s_th2 * s_th2 + c_th2 * c_th2);
+            let t_6154fb = m * (d * d) + j;
+            let t_150bd4 = d * (s_th3 * s_th3 + c_th3 * c_th3);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -2990,257 +2985,256 @@ pub mod ntrailer3 {
             )?;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
-            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_93b47d = dth1 * t_efb0fa + dth3 * t_a5df52;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
             let t_5cb012 = 3.0 * grad[0] * c_th1;
             let t_c4d5f5 = 3.0 * grad[1] * s_th1;
-            let t_2aaed9 = dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_2aaed9 = dth1 * (s_th2 * c_th1 - s_th1 * c_th2)
+                + dth2 * (s_th1 * c_th2 - s_th2 * c_th1);
             let t_81ceb6 = 2.0 * grad[0] * c_th2;
             let t_91b9a0 = 2.0 * grad[1] * s_th2;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_38a823 = grad[1] * s_th3 + grad[0] * c_th3;
+            let t_09f138 = dth2 * t_e7bb80 + dth3 * t_963bea;
+            let t_38a823 = grad[0] * c_th3 + grad[1] * s_th3;
             let t_0bfc35 = -(grad[3] * t_93b47d + grad[4] * t_09f138);
             let tangent = solve(
                 &kkt_lu,
                 [
                     dx
                         + d * m
-                            * -(grad[5] * dth3 * c_th3 + 3.0 * grad[3] * dth1 * c_th1
-                                + 2.0 * grad[4] * dth2 * c_th2)
-                        - (grad[8] * dth2 * c_th2 + grad[7] * dth1 * c_th1
-                            + grad[9] * dth3 * c_th3 + grad[6] * dth0 * c_th0),
+                            * -(3.0 * grad[3] * dth1 * c_th1
+                                + 2.0 * grad[4] * dth2 * c_th2 + grad[5] * dth3 * c_th3)
+                        - (grad[6] * dth0 * c_th0 + grad[7] * dth1 * c_th1
+                            + grad[8] * dth2 * c_th2 + grad[9] * dth3 * c_th3),
                     dy
                         + d * m
-                            * -(grad[5] * dth3 * s_th3 + 3.0 * grad[3] * dth1 * s_th1
-                                + 2.0 * grad[4] * dth2 * s_th2)
-                        - (grad[9] * dth3 * s_th3 + grad[7] * dth1 * s_th1
-                            + grad[6] * dth0 * s_th0 + grad[8] * dth2 * s_th2),
+                            * -(3.0 * grad[3] * dth1 * s_th1
+                                + 2.0 * grad[4] * dth2 * s_th2 + grad[5] * dth3 * s_th3)
+                        - (grad[6] * dth0 * s_th0 + grad[7] * dth1 * s_th1
+                            + grad[8] * dth2 * s_th2 + grad[9] * dth3 * s_th3),
                     dth0 * c_th0,
-                    m * (d * d) * -(grad[5] * t_93b47d + grad[4] * t_99b0f5)
-                        + dth1 * c_th1
-                        + d
-                            * (m * dth1 * -(t_5cb012 + t_c4d5f5)
-                                - (grad[8] * t_2aaed9 + grad[9] * t_93b47d)),
+                    d
+                        * (m * dth1 * -(t_5cb012 + t_c4d5f5)
+                            - (grad[8] * t_2aaed9 + grad[9] * t_93b47d)) + dth1 * c_th1
+                        + m * (d * d) * -(grad[4] * t_99b0f5 + grad[5] * t_93b47d),
                     m
                         * (d * dth2 * -(t_81ceb6 + t_91b9a0)
-                            + d * d * -(grad[5] * t_09f138 + grad[3] * t_99b0f5))
+                            + d * d * -(grad[3] * t_99b0f5 + grad[5] * t_09f138))
                         + dth2 * c_th2 - grad[9] * d * t_09f138,
                     m * (d * dth3 * -t_38a823 + d * d * t_0bfc35) + dth3 * c_th3,
-                    dth0 * -(grad[1] * s_th0 + grad[0] * c_th0),
-                    dth1 * -(grad[1] * s_th1 + grad[0] * c_th1),
+                    dth0 * -(grad[0] * c_th0 + grad[1] * s_th0),
+                    dth1 * -(grad[0] * c_th1 + grad[1] * s_th1),
                     dth2 * -(grad[0] * c_th2 + grad[1] * s_th2) - grad[3] * d * t_2aaed9,
                     dth3 * -t_38a823 + d * t_0bfc35,
                 ],
                 "KKT",
             )?;
 
-            let t_9b1de1 = dth2 * t_5a72ba
-                + m
-                    * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                        + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
+            let t_9b1de1 = m
+                * (d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)
+                    + d * d * (dth1 * t_62d425 + dth3 * t_77c205)) + dth2 * t_5a72ba;
             let t_1e3b3a = m
                 * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                    + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                    + d * d * (z_dth1 * t_62d425 + z_dth3 * t_77c205))
                 + z_dth2 * t_5a72ba;
-            let t_fc314f = z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34);
-            let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
-            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
+            let t_fc314f = z_dth1 * (t_43079d - t_2e7c34) + z_dth3 * t_e7bb80;
+            let t_f3eda5 = 2.0 * z_dx * c_th2 + 2.0 * z_dy * s_th2;
+            let t_9cb5c6 = dth1 * (t_43079d - t_2e7c34) + dth3 * t_e7bb80;
             let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
-            let t_b745d6 = d * t_f3eda5 + d * d * t_fc314f;
-            let t_0d1909 = d * t_34d9b7 + d * d * t_9cb5c6;
-            let t_f50702 = d * (t_91b9a0 + t_81ceb6)
-                + d * d * (grad[3] * (t_43079d - t_2e7c34) + grad[5] * t_e7bb80);
-            let t_f9a469 = dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d);
+            let t_b745d6 = d * d * t_fc314f + d * t_f3eda5;
+            let t_0d1909 = d * d * t_9cb5c6 + d * t_34d9b7;
+            let t_f50702 = d * d * (grad[3] * (t_43079d - t_2e7c34) + grad[5] * t_e7bb80)
+                + d * (t_81ceb6 + t_91b9a0);
+            let t_f9a469 = dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa;
             let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
             let t_95dfa4 = d * d * t_f9a469 + d * t_01493c;
             let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
-            let t_4d0bfd = z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d);
+            let t_4d0bfd = z_dth2 * (t_2e7c34 - t_43079d) + z_dth3 * t_efb0fa;
             let t_8e88b7 = d * t_ea9719 + d * d * t_4d0bfd;
-            let t_67ed4e = d * d * (grad[5] * t_efb0fa + grad[4] * (t_2e7c34 - t_43079d))
-                + d * (t_c4d5f5 + t_5cb012);
-            let t_b5bf35 = z_dth3 * t_6154fb
-                + m
-                    * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                        + d * (z_dx * s_th3 - z_dy * c_th3));
-            let t_601e05 = grad[5] * t_6154fb
-                + m
-                    * (d * d * (grad[3] * t_0cb26f + grad[4] * t_77c205)
-                        + d * (grad[0] * s_th3 - grad[1] * c_th3));
-            let t_5f2b5e = z_dth2 * t_963bea + z_dth1 * t_a5df52;
-            let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
+            let t_67ed4e = d * d * (grad[4] * (t_2e7c34 - t_43079d) + grad[5] * t_efb0fa)
+                + d * (t_5cb012 + t_c4d5f5);
+            let t_b5bf35 = m
+                * (d * (z_dx * s_th3 - z_dy * c_th3)
+                    + d * d * (z_dth1 * t_0cb26f + z_dth2 * t_77c205))
+                + z_dth3 * t_6154fb;
+            let t_601e05 = m
+                * (d * (grad[0] * s_th3 - grad[1] * c_th3)
+                    + d * d * (grad[3] * t_0cb26f + grad[4] * t_77c205))
+                + grad[5] * t_6154fb;
+            let t_5f2b5e = z_dth1 * t_a5df52 + z_dth2 * t_963bea;
+            let t_7be574 = z_dx * c_th3 + z_dy * s_th3;
             let t_f12322 = d * d * t_5f2b5e + d * t_7be574;
             let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
-            let t_fa8a93 = dy * s_th3 + dx * c_th3;
+            let t_fa8a93 = dx * c_th3 + dy * s_th3;
             let t_2aa229 = d * d * t_f50b21 + d * t_fa8a93;
-            let t_f3e325 = d * t_38a823
-                + d * d * (grad[4] * t_963bea + grad[3] * t_a5df52);
+            let t_f3e325 = d * d * (grad[3] * t_a5df52 + grad[4] * t_963bea)
+                + d * t_38a823;
             let t_292889 = m
-                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                    + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb;
+                * (d * (dx * s_th3 - dy * c_th3)
+                    + d * d * (dth1 * t_0cb26f + dth2 * t_77c205)) + dth3 * t_6154fb;
             let t_952dda = m
                 * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                    + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                    + d * d * (z_dth2 * t_62d425 + z_dth3 * t_0cb26f))
                 + z_dth1 * t_7dea4c;
-            let t_5c0458 = dth1 * t_7dea4c
-                + m
-                    * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                        + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
-            let t_7a8d86 = grad[4] * t_5a72ba
-                + m
-                    * (d * (2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2)
-                        + d * d * (grad[3] * t_62d425 + grad[5] * t_77c205));
-            let t_5615e8 = grad[3] * t_7dea4c
-                + m
-                    * (d * d * (grad[5] * t_0cb26f + grad[4] * t_62d425)
-                        + d * (3.0 * grad[0] * s_th1 - 3.0 * grad[1] * c_th1));
-            let t_f35428 = d
-                * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
-                + 4.0 * z_dy;
-            let t_9c7283 = 4.0 * grad[1]
-                + d * -(3.0 * grad[3] * c_th1 + 2.0 * grad[4] * c_th2 + grad[5] * c_th3);
+            let t_5c0458 = m
+                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                    + d * d * (dth2 * t_62d425 + dth3 * t_0cb26f)) + dth1 * t_7dea4c;
+            let t_7a8d86 = m
+                * (d * (2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2)
+                    + d * d * (grad[3] * t_62d425 + grad[5] * t_77c205))
+                + grad[4] * t_5a72ba;
+            let t_5615e8 = m
+                * (d * (3.0 * grad[0] * s_th1 - 3.0 * grad[1] * c_th1)
+                    + d * d * (grad[4] * t_62d425 + grad[5] * t_0cb26f))
+                + grad[3] * t_7dea4c;
+            let t_f35428 = 4.0 * z_dy
+                + d * -(3.0 * z_dth1 * c_th1 + 2.0 * z_dth2 * c_th2 + z_dth3 * c_th3);
+            let t_9c7283 = d
+                * -(3.0 * grad[3] * c_th1 + 2.0 * grad[4] * c_th2 + grad[5] * c_th3)
+                + 4.0 * grad[1];
             let t_84ebc4 = 4.0 * dy
-                + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
+                + d * -(3.0 * dth1 * c_th1 + 2.0 * dth2 * c_th2 + dth3 * c_th3);
             let t_cbb4c1 = 4.0 * z_dx
-                + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2);
-            let t_490374 = 4.0 * grad[0]
-                + d * (3.0 * grad[3] * s_th1 + 2.0 * grad[4] * s_th2 + grad[5] * s_th3);
-            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                + 4.0 * dx;
-            let w_dot = tangent[4] * (w_alpha * t_9b1de1 + w_sigma * t_1e3b3a)
-                + dth2
-                    * (m
-                        * (0.5 * w_gamma * z_dth2
-                            * (2.0 * (d * d) * t_fc314f + 2.0 * d * t_f3eda5)
-                            + 0.5 * dth2
-                                * (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7)
-                            + w_beta * (dth2 * t_b745d6 + z_dth2 * t_0d1909)
-                            + w_alpha * (dth2 * t_f50702 + grad[4] * t_0d1909)
-                            + w_sigma * (z_dth2 * t_f50702 + grad[4] * t_b745d6))
-                        + kp * s_th2)
-                + dth1
-                    * (kp * s_th1
-                        + m
-                            * (w_beta * (z_dth1 * t_95dfa4 + dth1 * t_8e88b7)
-                                + 0.5 * dth1
-                                    * (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c)
-                                + 0.5 * w_gamma * z_dth1
-                                    * (2.0 * (d * d) * t_4d0bfd + 2.0 * d * t_ea9719)
-                                + w_sigma * (grad[3] * t_8e88b7 + z_dth1 * t_67ed4e)
-                                + w_alpha * (grad[3] * t_95dfa4 + dth1 * t_67ed4e)))
-                + kp * (dth0 * s_th0 + x * dx + y * dy)
-                + v_dot[5]
-                    * (0.5
-                        * (m
-                            * (d * d * (2.0 * dth1 * t_0cb26f + 2.0 * dth2 * t_77c205)
-                                + d * (2.0 * dx * s_th3 - 2.0 * dy * c_th3))
-                            + 2.0 * dth3 * t_6154fb) + w_beta * t_b5bf35
-                        + w_alpha * t_601e05)
-                + dth3
-                    * (kp * s_th3
-                        + m
-                            * (w_beta * (dth3 * t_f12322 + z_dth3 * t_2aa229)
-                                + w_sigma * (z_dth3 * t_f3e325 + grad[5] * t_f12322)
-                                + 0.5 * dth3
-                                    * (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)
-                                + 0.5 * w_gamma * z_dth3
-                                    * (2.0 * d * t_7be574 + 2.0 * (d * d) * t_5f2b5e)
-                                + w_alpha * (dth3 * t_f3e325 + grad[5] * t_2aa229)))
-                + z_dot[5]
-                    * (0.5 * w_gamma
-                        * (m
-                            * (d * d
-                                * (2.0 * z_dth2 * t_77c205 + 2.0 * z_dth1 * t_0cb26f)
-                                + d * (2.0 * z_dx * s_th3 - 2.0 * z_dy * c_th3))
-                            + 2.0 * z_dth3 * t_6154fb) + w_sigma * t_601e05
-                        + w_beta * t_292889)
-                + tangent[3] * (w_sigma * t_952dda + w_alpha * t_5c0458)
-                + v_dot[4]
-                    * (w_beta * t_1e3b3a + w_alpha * t_7a8d86
-                        + 0.5
-                            * (2.0 * dth2 * t_5a72ba
-                                + m
-                                    * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
-                                        + d * d * (2.0 * dth3 * t_77c205 + 2.0 * dth1 * t_62d425))))
-                + tangent[5] * (w_alpha * t_292889 + w_sigma * t_b5bf35)
-                + z_dot[4]
-                    * (w_sigma * t_7a8d86
-                        + 0.5 * w_gamma
-                            * (m
-                                * (d * d
-                                    * (2.0 * z_dth3 * t_77c205 + 2.0 * z_dth1 * t_62d425)
-                                    + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
-                                + 2.0 * z_dth2 * t_5a72ba) + w_beta * t_9b1de1)
-                + j
-                    * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                        + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
-                        + z_dot[2]
-                            * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
-                + z_dot[3]
-                    * (w_beta * t_5c0458
-                        + 0.5 * w_gamma
-                            * (m
-                                * (d * d
-                                    * (2.0 * z_dth3 * t_0cb26f + 2.0 * z_dth2 * t_62d425)
-                                    + d * (6.0 * z_dx * s_th1 - 6.0 * z_dy * c_th1))
-                                + 2.0 * z_dth1 * t_7dea4c) + w_sigma * t_5615e8)
-                + v_dot[3]
-                    * (w_beta * t_952dda + w_alpha * t_5615e8
-                        + 0.5
-                            * (2.0 * dth1 * t_7dea4c
-                                + m
-                                    * (d * (6.0 * dx * s_th1 - 6.0 * dy * c_th1)
-                                        + d * d * (2.0 * dth3 * t_0cb26f + 2.0 * dth2 * t_62d425))))
+                + d * (3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2 + z_dth3 * s_th3);
+            let t_490374 = d
+                * (3.0 * grad[3] * s_th1 + 2.0 * grad[4] * s_th2 + grad[5] * s_th3)
+                + 4.0 * grad[0];
+            let t_d4f74f = 4.0 * dx
+                + d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3);
+            let w_dot = kp * (x * dx + y * dy + dth0 * s_th0)
                 + m
-                    * (v_dot[1]
+                    * (v_dot[0]
                         * (0.5
-                            * (d
-                                * -(2.0 * dth3 * c_th3 + 4.0 * dth2 * c_th2
-                                    + 6.0 * dth1 * c_th1) + 8.0 * dy) + w_beta * t_f35428
-                            + w_alpha * t_9c7283)
-                        + tangent[1] * (w_alpha * t_84ebc4 + w_sigma * t_f35428)
-                        + v_dot[0]
-                            * (w_beta * t_cbb4c1
-                                + 0.5
-                                    * (8.0 * dx
-                                        + d
-                                            * (6.0 * dth1 * s_th1 + 4.0 * dth2 * s_th2
-                                                + 2.0 * dth3 * s_th3)) + w_alpha * t_490374)
+                            * (8.0 * dx
+                                + d
+                                    * (6.0 * dth1 * s_th1 + 4.0 * dth2 * s_th2
+                                        + 2.0 * dth3 * s_th3)) + w_alpha * t_490374
+                            + w_beta * t_cbb4c1)
+                        + v_dot[1]
+                            * (0.5
+                                * (8.0 * dy
+                                    + d
+                                        * -(6.0 * dth1 * c_th1 + 4.0 * dth2 * c_th2
+                                            + 2.0 * dth3 * c_th3)) + w_alpha * t_9c7283
+                                + w_beta * t_f35428)
                         + z_dot[0]
                             * (0.5 * w_gamma
                                 * (8.0 * z_dx
                                     + d
-                                        * (4.0 * z_dth2 * s_th2 + 2.0 * z_dth3 * s_th3
-                                            + 6.0 * z_dth1 * s_th1)) + w_sigma * t_490374
-                                + w_beta * t_d4f74f)
-                        + tangent[0] * (w_alpha * t_d4f74f + w_sigma * t_cbb4c1)
+                                        * (6.0 * z_dth1 * s_th1 + 4.0 * z_dth2 * s_th2
+                                            + 2.0 * z_dth3 * s_th3)) + w_beta * t_d4f74f
+                                + w_sigma * t_490374)
                         + z_dot[1]
-                            * (w_sigma * t_9c7283
-                                + 0.5 * w_gamma
-                                    * (d
-                                        * -(6.0 * z_dth1 * c_th1 + 2.0 * z_dth3 * c_th3
-                                            + 4.0 * z_dth2 * c_th2) + 8.0 * z_dy) + w_beta * t_84ebc4));
-            let w = 0.5 * w_gamma
-                * (m * (z_dy * t_f35428 + z_dx * t_cbb4c1) + z_dth1 * t_952dda
-                    + j * (z_dth0 * z_dth0) + z_dth2 * t_1e3b3a + z_dth3 * t_b5bf35)
+                            * (0.5 * w_gamma
+                                * (8.0 * z_dy
+                                    + d
+                                        * -(6.0 * z_dth1 * c_th1 + 4.0 * z_dth2 * c_th2
+                                            + 2.0 * z_dth3 * c_th3)) + w_beta * t_84ebc4
+                                + w_sigma * t_9c7283)
+                        + tangent[0] * (w_alpha * t_d4f74f + w_sigma * t_cbb4c1)
+                        + tangent[1] * (w_alpha * t_84ebc4 + w_sigma * t_f35428))
+                + v_dot[5]
+                    * (0.5
+                        * (m
+                            * (d * (2.0 * dx * s_th3 - 2.0 * dy * c_th3)
+                                + d * d * (2.0 * dth1 * t_0cb26f + 2.0 * dth2 * t_77c205))
+                            + 2.0 * dth3 * t_6154fb) + w_alpha * t_601e05
+                        + w_beta * t_b5bf35)
+                + v_dot[4]
+                    * (0.5
+                        * (m
+                            * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                                + d * d * (2.0 * dth1 * t_62d425 + 2.0 * dth3 * t_77c205))
+                            + 2.0 * dth2 * t_5a72ba) + w_alpha * t_7a8d86
+                        + w_beta * t_1e3b3a)
+                + v_dot[3]
+                    * (0.5
+                        * (m
+                            * (d * (6.0 * dx * s_th1 - 6.0 * dy * c_th1)
+                                + d * d * (2.0 * dth2 * t_62d425 + 2.0 * dth3 * t_0cb26f))
+                            + 2.0 * dth1 * t_7dea4c) + w_alpha * t_5615e8
+                        + w_beta * t_952dda)
+                + j
+                    * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                        + tangent[2] * (dth0 * w_alpha + w_sigma * z_dth0)
+                        + z_dot[2]
+                            * (dth0 * w_beta + w_gamma * z_dth0 + grad[2] * w_sigma))
+                + dth1
+                    * (m
+                        * (w_beta * (dth1 * t_8e88b7 + z_dth1 * t_95dfa4)
+                            + 0.5 * dth1
+                                * (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c)
+                            + w_alpha * (dth1 * t_67ed4e + grad[3] * t_95dfa4)
+                            + 0.5 * w_gamma * z_dth1
+                                * (2.0 * d * t_ea9719 + 2.0 * (d * d) * t_4d0bfd)
+                            + w_sigma * (z_dth1 * t_67ed4e + grad[3] * t_8e88b7))
+                        + kp * s_th1)
+                + dth2
+                    * (m
+                        * (w_beta * (dth2 * t_b745d6 + z_dth2 * t_0d1909)
+                            + 0.5 * dth2
+                                * (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7)
+                            + w_alpha * (dth2 * t_f50702 + grad[4] * t_0d1909)
+                            + 0.5 * w_gamma * z_dth2
+                                * (2.0 * (d * d) * t_fc314f + 2.0 * d * t_f3eda5)
+                            + w_sigma * (z_dth2 * t_f50702 + grad[4] * t_b745d6))
+                        + kp * s_th2)
+                + dth3
+                    * (m
+                        * (w_beta * (dth3 * t_f12322 + z_dth3 * t_2aa229)
+                            + 0.5 * dth3
+                                * (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)
+                            + w_alpha * (dth3 * t_f3e325 + grad[5] * t_2aa229)
+                            + 0.5 * w_gamma * z_dth3
+                                * (2.0 * (d * d) * t_5f2b5e + 2.0 * d * t_7be574)
+                            + w_sigma * (z_dth3 * t_f3e325 + grad[5] * t_f12322))
+                        + kp * s_th3)
+                + z_dot[5]
+                    * (0.5 * w_gamma
+                        * (m
+                            * (d * (2.0 * z_dx * s_th3 - 2.0 * z_dy * c_th3)
+                                + d * d
+                                    * (2.0 * z_dth1 * t_0cb26f + 2.0 * z_dth2 * t_77c205))
+                            + 2.0 * z_dth3 * t_6154fb) + w_beta * t_292889
+                        + w_sigma * t_601e05)
+                + z_dot[4]
+                    * (0.5 * w_gamma
+                        * (m
+                            * (d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2)
+                                + d * d
+                                    * (2.0 * z_dth1 * t_62d425 + 2.0 * z_dth3 * t_77c205))
+                            + 2.0 * z_dth2 * t_5a72ba) + w_beta * t_9b1de1
+                        + w_sigma * t_7a8d86)
+                + z_dot[3]
+                    * (0.5 * w_gamma
+                        * (m
+                            * (d * (6.0 * z_dx * s_th1 - 6.0 * z_dy * c_th1)
+                                + d * d
+                                    * (2.0 * z_dth2 * t_62d425 + 2.0 * z_dth3 * t_0cb26f))
+                            + 2.0 * z_dth1 * t_7dea4c) + w_beta * t_5c0458
+                        + w_sigma * t_5615e8)
+                + tangent[3] * (w_alpha * t_5c0458 + w_sigma * t_952dda)
+                + tangent[4] * (w_alpha * t_9b1de1 + w_sigma * t_1e3b3a)
+                + tangent[5] * (w_alpha * t_292889 + w_sigma * t_b5bf35);
+            let w = kp * (4.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th2 + c_th3 + c_th0))
+                + 0.5
+                    * (m * (dx * t_d4f74f + dy * t_84ebc4) + j * (dth0 * dth0)
+                        + dth1 * t_5c0458 + dth2 * t_9b1de1 + dth3 * t_292889)
+                + w_alpha
+                    * (m * (dx * t_490374 + dy * t_9c7283) + grad[2] * j * dth0
+                        + dth1 * t_5615e8 + dth2 * t_7a8d86 + dth3 * t_601e05)
+                + w_beta
+                    * (j * dth0 * z_dth0 + m * (z_dx * t_d4f74f + z_dy * t_84ebc4)
+                        + z_dth1 * t_5c0458 + z_dth2 * t_9b1de1 + z_dth3 * t_292889)
+                + 0.5 * w_gamma
+                    * (m * (z_dx * t_cbb4c1 + z_dy * t_f35428) + j * (z_dth0 * z_dth0)
+                        + z_dth1 * t_952dda + z_dth2 * t_1e3b3a + z_dth3 * t_b5bf35)
                 + w_sigma
                     * (m * (z_dx * t_490374 + z_dy * t_9c7283) + grad[2] * j * z_dth0
-                        + z_dth3 * t_601e05 + z_dth1 * t_5615e8 + z_dth2 * t_7a8d86)
-                + 0.5
-                    * (m * (dx * t_d4f74f + dy * t_84ebc4) + dth1 * t_5c0458
-                        + j * (dth0 * dth0) + dth2 * t_9b1de1 + dth3 * t_292889)
-                + w_beta
-                    * (z_dth1 * t_5c0458 + z_dth2 * t_9b1de1 + z_dth3 * t_292889
-                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4) + j * dth0 * z_dth0)
-                + w_alpha
-                    * (dth3 * t_601e05 + grad[2] * j * dth0
-                        + m * (dx * t_490374 + dy * t_9c7283) + dth1 * t_5615e8
-                        + dth2 * t_7a8d86)
-                + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
+                        + z_dth1 * t_5615e8 + z_dth2 * t_7a8d86 + z_dth3 * t_601e05);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -3292,39 +3286,39 @@ pub mod ntrailer3 {
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_62d425 = 2.0 * c_th2 * c_th1 + 2.0 * s_th2 * s_th1;
+            let t_77c205 = c_th3 * c_th2 + s_th2 * s_th3;
             let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_dc7f48 = c_th2 * c_th1 + s_th2 * s_th1;
             let t_87b134 = c_th2 * c_th2 + s_th2 * s_th2;
             let t_791ee1 = c_th3 * c_th3 + s_th3 * s_th3;
             let v_2 = 4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1);
             let kinetic = 0.5
                 * (m
                     * (dx
-                        * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                            + 4.0 * dx)
+                        * (4.0 * dx
+                            + d
+                                * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3))
                         + dy
                             * (4.0 * dy
                                 + d
-                                    * -(2.0 * dth2 * c_th2 + dth3 * c_th3
-                                        + 3.0 * dth1 * c_th1)))
+                                    * -(3.0 * dth1 * c_th1 + 2.0 * dth2 * c_th2
+                                        + dth3 * c_th3)))
                     + dth1
-                        * (dth1 * (j + 3.0 * m * (d * d))
-                            + m
-                                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
-                    + j * (dth0 * dth0)
+                        * (m
+                            * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                                + d * d * (dth2 * t_62d425 + dth3 * t_0cb26f))
+                            + dth1 * (3.0 * m * (d * d) + j))
                     + dth2
-                        * (dth2 * (j + 2.0 * m * (d * d))
-                            + m
-                                * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                        * (m
+                            * (d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)
+                                + d * d * (dth1 * t_62d425 + dth3 * t_77c205))
+                            + dth2 * (2.0 * m * (d * d) + j))
                     + dth3
                         * (m
-                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                                + d * (dx * s_th3 - dy * c_th3))
-                            + dth3 * (j + m * (d * d))));
+                            * (d * (dx * s_th3 - dy * c_th3)
+                                + d * d * (dth1 * t_0cb26f + dth2 * t_77c205))
+                            + dth3 * (m * (d * d) + j)) + j * (dth0 * dth0));
             let gamma_3 = SVector::from([
                 gamma_2[0],
                 gamma_2[1],
@@ -3336,7 +3330,7 @@ pub mod ntrailer3 {
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
                 dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
-                d * (dth1 * t_dc7f48 + dth2 * t_87b134) + dx * s_th2 - dy * c_th2,
+                dx * s_th2 + d * (dth1 * t_dc7f48 + dth2 * t_87b134) - dy * c_th2,
                 dx * s_th3 + d * (dth1 * t_0cb26f + dth2 * t_77c205 + dth3 * t_791ee1)
                     - dy * c_th3,
             ]);
@@ -3345,8 +3339,9 @@ pub mod ntrailer3 {
                 z_dx * s_th1 + d * z_dth1 * t_a03f8a - z_dy * c_th1,
                 z_dx * s_th2 + d * (z_dth1 * t_dc7f48 + z_dth2 * t_87b134)
                     - z_dy * c_th2,
-                d * (z_dth3 * t_791ee1 + z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                    + z_dx * s_th3 - z_dy * c_th3,
+                z_dx * s_th3
+                    + d * (z_dth1 * t_0cb26f + z_dth2 * t_77c205 + z_dth3 * t_791ee1)
+                    - z_dy * c_th3,
             ]);
             finite(
                 "observe",
@@ -3401,110 +3396,107 @@ pub mod ntrailer3 {
             let dp1x_v_0 = dx + d * dth1 * s_th1;
             let dp1y_v_0 = dy - d * dth1 * c_th1;
             let (s_th2, c_th2) = th2.sin_cos();
-            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2x_v_0 = d * dth2 * s_th2 + dp1x_v_0;
             let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3x_v_0 = d * dth3 * s_th3 + dp2x_v_0;
             let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
             let adjp3y_v_0 = dp3y_v_0 * m;
             let adjp3x_v_0 = dp3x_v_0 * m;
-            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
-            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
-            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
-            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
+            let adjp2y_v_0 = dp2y_v_0 * m + adjp3y_v_0;
+            let adjp2x_v_0 = dp2x_v_0 * m + adjp3x_v_0;
+            let adjp1y_v_0 = dp1y_v_0 * m + adjp2y_v_0;
+            let adjp1x_v_0 = dp1x_v_0 * m + adjp2x_v_0;
             let dp1x_v_tv_0 = d * (dth1 * dth1) * c_th1;
-            let dp2x_v_tv_0 = dp1x_v_tv_0 + d * (dth2 * dth2) * c_th2;
-            let dp3x_v_tv_0 = dp2x_v_tv_0 + d * (dth3 * dth3) * c_th3;
+            let dp2x_v_tv_0 = d * (dth2 * dth2) * c_th2 + dp1x_v_tv_0;
+            let dp3x_v_tv_0 = d * (dth3 * dth3) * c_th3 + dp2x_v_tv_0;
             let adjp3x_v_tv_0 = dp3x_v_tv_0 * m;
-            let adjp2x_v_tv_0 = adjp3x_v_tv_0 + dp2x_v_tv_0 * m;
-            let adjp1x_v_tv_0 = adjp2x_v_tv_0 + dp1x_v_tv_0 * m;
+            let adjp2x_v_tv_0 = dp2x_v_tv_0 * m + adjp3x_v_tv_0;
+            let adjp1x_v_tv_0 = dp1x_v_tv_0 * m + adjp2x_v_tv_0;
             let dp1y_v_tv_0 = d * (dth1 * dth1) * s_th1;
-            let dp2y_v_tv_0 = dp1y_v_tv_0 + d * (dth2 * dth2) * s_th2;
-            let dp3y_v_tv_0 = dp2y_v_tv_0 + d * (dth3 * dth3) * s_th3;
+            let dp2y_v_tv_0 = d * (dth2 * dth2) * s_th2 + dp1y_v_tv_0;
+            let dp3y_v_tv_0 = d * (dth3 * dth3) * s_th3 + dp2y_v_tv_0;
             let adjp3y_v_tv_0 = dp3y_v_tv_0 * m;
-            let adjp2y_v_tv_0 = adjp3y_v_tv_0 + dp2y_v_tv_0 * m;
-            let adjp1y_v_tv_0 = adjp2y_v_tv_0 + dp1y_v_tv_0 * m;
+            let adjp2y_v_tv_0 = dp2y_v_tv_0 * m + adjp3y_v_tv_0;
+            let adjp1y_v_tv_0 = dp1y_v_tv_0 * m + adjp2y_v_tv_0;
             let gv3_tv_0 = d
-                * (adjp1x_v_tv_0 * s_th1
-                    + dth1 * (adjp1x_v_0 * c_th1 + adjp1y_v_0 * s_th1)
-                    - adjp1y_v_tv_0 * c_th1);
+                * (dth1 * (adjp1y_v_0 * s_th1 + adjp1x_v_0 * c_th1)
+                    + adjp1x_v_tv_0 * s_th1 - adjp1y_v_tv_0 * c_th1);
             let gv4_tv_0 = d
                 * (dth2 * (adjp2y_v_0 * s_th2 + adjp2x_v_0 * c_th2)
                     + adjp2x_v_tv_0 * s_th2 - adjp2y_v_tv_0 * c_th2);
             let gv5_tv_0 = d
-                * (adjp3x_v_tv_0 * s_th3
-                    + dth3 * (adjp3y_v_0 * s_th3 + adjp3x_v_0 * c_th3)
-                    - adjp3y_v_tv_0 * c_th3);
+                * (dth3 * (adjp3y_v_0 * s_th3 + adjp3x_v_0 * c_th3)
+                    + adjp3x_v_tv_0 * s_th3 - adjp3y_v_tv_0 * c_th3);
             let edx_dth1_0 = -(s_th1 * inv_d);
             let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
             let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
             let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
-            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2x_edx_0 = edx_dth2_0 * d * s_th2 + dp1x_edx_0;
             let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
             let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
             let edy_dth1_0 = c_th1 * inv_d;
             let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
             let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
             let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
-            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2x_edy_0 = edy_dth2_0 * d * s_th2 + dp1x_edy_0;
             let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
             let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let vdot_dth1_0 = -((dp1x_v_tv_0 * s_th1
-                + dth1 * (dp1x_v_0 * c_th1 + dp1y_v_0 * s_th1) - dp1y_v_tv_0 * c_th1)
-                * inv_d);
+            let vdot_dth1_0 = -((dth1 * (dp1x_v_0 * c_th1 + dp1y_v_0 * s_th1)
+                + dp1x_v_tv_0 * s_th1 - dp1y_v_tv_0 * c_th1) * inv_d);
             let dp1x_vdot_0 = vdot_dth1_0 * d * s_th1;
             let dp1y_vdot_0 = -(vdot_dth1_0 * d * c_th1);
-            let vdot_dth2_0 = -(dp1x_vdot_0 * s_th2 - dp1y_vdot_0 * c_th2
-                + (dp2x_v_tv_0 * s_th2 + dth2 * (dp2x_v_0 * c_th2 + dp2y_v_0 * s_th2)
-                    - dp2y_v_tv_0 * c_th2)) * inv_d;
-            let dp2x_vdot_0 = dp1x_vdot_0 + vdot_dth2_0 * d * s_th2;
+            let vdot_dth2_0 = -(dth2 * (dp2x_v_0 * c_th2 + dp2y_v_0 * s_th2)
+                + dp2x_v_tv_0 * s_th2 - dp2y_v_tv_0 * c_th2
+                + (dp1x_vdot_0 * s_th2 - dp1y_vdot_0 * c_th2)) * inv_d;
+            let dp2x_vdot_0 = vdot_dth2_0 * d * s_th2 + dp1x_vdot_0;
             let dp2y_vdot_0 = dp1y_vdot_0 - vdot_dth2_0 * d * c_th2;
-            let vdot_dth3_0 = -(dp2x_vdot_0 * s_th3 - dp2y_vdot_0 * c_th3
-                + (dp3x_v_tv_0 * s_th3 + dth3 * (dp3x_v_0 * c_th3 + dp3y_v_0 * s_th3)
-                    - dp3y_v_tv_0 * c_th3)) * inv_d;
-            let dp3x_vdot_0 = dp2x_vdot_0 + vdot_dth3_0 * d * s_th3;
+            let vdot_dth3_0 = -(dth3 * (dp3x_v_0 * c_th3 + dp3y_v_0 * s_th3)
+                + dp3x_v_tv_0 * s_th3 - dp3y_v_tv_0 * c_th3
+                + (dp2x_vdot_0 * s_th3 - dp2y_vdot_0 * c_th3)) * inv_d;
+            let dp3x_vdot_0 = vdot_dth3_0 * d * s_th3 + dp2x_vdot_0;
             let dp3y_vdot_0 = dp2y_vdot_0 - vdot_dth3_0 * d * c_th3;
             let adjp3y_vdot_0 = dp3y_vdot_0 * m;
             let adjp3x_vdot_0 = dp3x_vdot_0 * m;
-            let adjp2y_vdot_0 = adjp3y_vdot_0 + dp2y_vdot_0 * m;
-            let adjp2x_vdot_0 = adjp3x_vdot_0 + dp2x_vdot_0 * m;
-            let adjp1y_vdot_0 = adjp2y_vdot_0 + dp1y_vdot_0 * m;
-            let adjp1x_vdot_0 = adjp2x_vdot_0 + dp1x_vdot_0 * m;
-            let gvdot3_0 = vdot_dth1_0 * j
-                + d * (adjp1x_vdot_0 * s_th1 - adjp1y_vdot_0 * c_th1);
+            let adjp2y_vdot_0 = dp2y_vdot_0 * m + adjp3y_vdot_0;
+            let adjp2x_vdot_0 = dp2x_vdot_0 * m + adjp3x_vdot_0;
+            let adjp1y_vdot_0 = dp1y_vdot_0 * m + adjp2y_vdot_0;
+            let adjp1x_vdot_0 = dp1x_vdot_0 * m + adjp2x_vdot_0;
+            let gvdot3_0 = d * (adjp1x_vdot_0 * s_th1 - adjp1y_vdot_0 * c_th1)
+                + vdot_dth1_0 * j;
             let gvdot4_0 = d * (adjp2x_vdot_0 * s_th2 - adjp2y_vdot_0 * c_th2)
                 + vdot_dth2_0 * j;
             let gvdot5_0 = d * (adjp3x_vdot_0 * s_th3 - adjp3y_vdot_0 * c_th3)
                 + vdot_dth3_0 * j;
             let t_ea137f = d_dth1 + gamma_dth1
-                - (gvdot3_0
-                    + (gv3_tv_0
-                        - 0.5 * d * dth1
-                            * (2.0 * adjp1x_v_0 * c_th1 + 2.0 * adjp1y_v_0 * s_th1)));
+                - (gv3_tv_0
+                    - 0.5 * d * dth1
+                        * (2.0 * adjp1y_v_0 * s_th1 + 2.0 * adjp1x_v_0 * c_th1)
+                    + gvdot3_0);
             let t_91789f = d_dth3 + gamma_dth3
-                - (gvdot5_0
-                    + (gv5_tv_0
-                        - 0.5 * d * dth3
-                            * (2.0 * adjp3x_v_0 * c_th3 + 2.0 * adjp3y_v_0 * s_th3)));
+                - (gv5_tv_0
+                    - 0.5 * d * dth3
+                        * (2.0 * adjp3y_v_0 * s_th3 + 2.0 * adjp3x_v_0 * c_th3)
+                    + gvdot5_0);
             let t_7b76ec = d_dth2 + gamma_dth2
-                - (gvdot4_0
-                    + (gv4_tv_0
-                        - 0.5 * d * dth2
-                            * (2.0 * adjp2y_v_0 * s_th2 + 2.0 * adjp2x_v_0 * c_th2)));
+                - (gv4_tv_0
+                    - 0.5 * d * dth2
+                        * (2.0 * adjp2y_v_0 * s_th2 + 2.0 * adjp2x_v_0 * c_th2)
+                    + gvdot4_0);
             let t_15a130 = d_dx + gamma_dx + edx_dth1_0 * t_ea137f
-                + edx_dth3_0 * t_91789f + edx_dth2_0 * t_7b76ec
-                - (adjp1x_vdot_0 + adjp1x_v_tv_0);
+                + edx_dth2_0 * t_7b76ec + edx_dth3_0 * t_91789f
+                - (adjp1x_v_tv_0 + adjp1x_vdot_0);
             let vdot_fwd_0 = t_15a130;
-            let t_353e1e = d_dy + gamma_dy + edy_dth3_0 * t_91789f
-                + edy_dth2_0 * t_7b76ec + edy_dth1_0 * t_ea137f
-                - (rkkt_ldl[0] * t_15a130 + adjp1y_vdot_0 + adjp1y_v_tv_0);
+            let t_353e1e = d_dy + gamma_dy + edy_dth1_0 * t_ea137f
+                + edy_dth2_0 * t_7b76ec + edy_dth3_0 * t_91789f
+                - (adjp1y_v_tv_0 + rkkt_ldl[0] * t_15a130 + adjp1y_vdot_0);
             let vdot_fwd_1 = t_353e1e;
             let vdot_fwd_2 = d_dth0 + gamma_dth0;
             let (s_th0, c_th0) = th0.sin_cos();
-            let vdot_fwd_3 = -(rkkt_ldl[1] * t_15a130 + rkkt_ldl[2] * t_353e1e
-                + dth0 * (dy * s_th0 + dx * c_th0));
+            let vdot_fwd_3 = -(dth0 * (dx * c_th0 + dy * s_th0) + rkkt_ldl[1] * t_15a130
+                + rkkt_ldl[2] * t_353e1e);
             let t_98cc4d = rkkt_ldl[4] * vdot_fwd_1
                 - rkkt_ldl[6] * rkkt_ldl[2] * vdot_fwd_3;
             let vdot_0 = rkkt_ldl[3] * vdot_fwd_0
@@ -3516,9 +3508,9 @@ pub mod ntrailer3 {
                 vdot_0,
                 vdot_1,
                 vdot_2,
-                vdot_dth1_0 + edx_dth1_0 * vdot_0 + edy_dth1_0 * vdot_1,
-                vdot_dth2_0 + edx_dth2_0 * vdot_0 + edy_dth2_0 * vdot_1,
-                vdot_dth3_0 + edy_dth3_0 * vdot_1 + edx_dth3_0 * vdot_0,
+                edx_dth1_0 * vdot_0 + edy_dth1_0 * vdot_1 + vdot_dth1_0,
+                edx_dth2_0 * vdot_0 + edy_dth2_0 * vdot_1 + vdot_dth2_0,
+                edx_dth3_0 * vdot_0 + edy_dth3_0 * vdot_1 + vdot_dth3_0,
             ]);
             finite("plant", &[v_dot.as_slice()])?;
             Ok(v_dot)
@@ -3571,47 +3563,47 @@ pub mod ntrailer3 {
             let dp1x_z_0 = z_dx + d * z_dth1 * s_th1;
             let dp1y_z_0 = z_dy - d * z_dth1 * c_th1;
             let (s_th2, c_th2) = th2.sin_cos();
-            let dp2x_z_0 = dp1x_z_0 + d * z_dth2 * s_th2;
+            let dp2x_z_0 = d * z_dth2 * s_th2 + dp1x_z_0;
             let dp2y_z_0 = dp1y_z_0 - d * z_dth2 * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let dp3x_z_0 = dp2x_z_0 + d * z_dth3 * s_th3;
+            let dp3x_z_0 = d * z_dth3 * s_th3 + dp2x_z_0;
             let dp3y_z_0 = dp2y_z_0 - d * z_dth3 * c_th3;
             let adjp3y_z_0 = dp3y_z_0 * m;
             let adjp3x_z_0 = dp3x_z_0 * m;
-            let adjp2y_z_0 = adjp3y_z_0 + dp2y_z_0 * m;
-            let adjp2x_z_0 = adjp3x_z_0 + dp2x_z_0 * m;
-            let adjp1y_z_0 = adjp2y_z_0 + dp1y_z_0 * m;
-            let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
-            let adjp0y_z_0 = adjp1y_z_0 + m * z_dy;
-            let adjp0x_z_0 = adjp1x_z_0 + m * z_dx;
+            let adjp2y_z_0 = dp2y_z_0 * m + adjp3y_z_0;
+            let adjp2x_z_0 = dp2x_z_0 * m + adjp3x_z_0;
+            let adjp1y_z_0 = dp1y_z_0 * m + adjp2y_z_0;
+            let adjp1x_z_0 = dp1x_z_0 * m + adjp2x_z_0;
+            let adjp0y_z_0 = m * z_dy + adjp1y_z_0;
+            let adjp0x_z_0 = m * z_dx + adjp1x_z_0;
             let gz2_0 = j * z_dth0;
-            let gz3_0 = d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1) + j * z_dth1;
+            let gz3_0 = j * z_dth1 + d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1);
             let gz4_0 = j * z_dth2 + d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2);
-            let gz5_0 = d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3) + j * z_dth3;
+            let gz5_0 = j * z_dth3 + d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3);
             let edx_dth1_0 = -(s_th1 * inv_d);
             let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
             let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
             let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
-            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2x_edx_0 = edx_dth2_0 * d * s_th2 + dp1x_edx_0;
             let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
             let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
             let edy_dth1_0 = c_th1 * inv_d;
             let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
             let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
             let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
-            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2x_edy_0 = edy_dth2_0 * d * s_th2 + dp1x_edy_0;
             let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
             let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let t_8cff16 = adjp0x_z_0 + edx_dth1_0 * gz3_0 + edx_dth3_0 * gz5_0
-                + edx_dth2_0 * gz4_0;
+            let t_8cff16 = adjp0x_z_0 + edx_dth1_0 * gz3_0 + edx_dth2_0 * gz4_0
+                + edx_dth3_0 * gz5_0;
             let z_projected_fwd_0 = t_8cff16;
-            let t_33c3d5 = adjp0y_z_0 + edy_dth2_0 * gz4_0 + edy_dth1_0 * gz3_0
+            let t_33c3d5 = adjp0y_z_0 + edy_dth1_0 * gz3_0 + edy_dth2_0 * gz4_0
                 + edy_dth3_0 * gz5_0 - rkkt_ldl[0] * t_8cff16;
             let z_projected_fwd_1 = t_33c3d5;
             let z_projected_fwd_2 = gz2_0;
-            let z_projected_fwd_3 = -(rkkt_ldl[2] * t_33c3d5 + rkkt_ldl[1] * t_8cff16);
+            let z_projected_fwd_3 = -(rkkt_ldl[1] * t_8cff16 + rkkt_ldl[2] * t_33c3d5);
             let t_3b5c01 = rkkt_ldl[4] * z_projected_fwd_1
                 - rkkt_ldl[6] * rkkt_ldl[2] * z_projected_fwd_3;
             let z_projected_0 = rkkt_ldl[3] * z_projected_fwd_0
@@ -3622,83 +3614,83 @@ pub mod ntrailer3 {
             let z_p_0 = z_projected_0;
             let z_p_1 = z_projected_1;
             let z_p_2 = z_projected_2;
-            let z_p_3 = edy_dth1_0 * z_projected_1 + edx_dth1_0 * z_projected_0;
+            let z_p_3 = edx_dth1_0 * z_projected_0 + edy_dth1_0 * z_projected_1;
             let z_p_4 = edx_dth2_0 * z_projected_0 + edy_dth2_0 * z_projected_1;
             let z_p_5 = edx_dth3_0 * z_projected_0 + edy_dth3_0 * z_projected_1;
-            let t_f0a5a2 = x + edx_dth1_0 * s_th1 + edx_dth3_0 * s_th3
-                + edx_dth2_0 * s_th2;
+            let t_f0a5a2 = x + edx_dth1_0 * s_th1 + edx_dth2_0 * s_th2
+                + edx_dth3_0 * s_th3;
             let grad_fwd_0 = t_f0a5a2;
-            let t_0bf8b0 = y + edy_dth2_0 * s_th2 + edy_dth1_0 * s_th1
+            let t_0bf8b0 = y + edy_dth1_0 * s_th1 + edy_dth2_0 * s_th2
                 + edy_dth3_0 * s_th3 - rkkt_ldl[0] * t_f0a5a2;
             let grad_fwd_1 = t_0bf8b0;
             let (s_th0, c_th0) = th0.sin_cos();
             let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_ldl[2] * t_0bf8b0 + rkkt_ldl[1] * t_f0a5a2);
+            let grad_fwd_3 = -(rkkt_ldl[1] * t_f0a5a2 + rkkt_ldl[2] * t_0bf8b0);
             let t_b3dedb = grad_fwd_1 * rkkt_ldl[4]
                 - grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
             let grad_0 = grad_fwd_0 * rkkt_ldl[3]
-                - (grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1] + rkkt_ldl[0] * t_b3dedb);
+                - (rkkt_ldl[0] * t_b3dedb + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
             let grad_1 = t_b3dedb;
             let grad_2 = grad_fwd_2 * rkkt_ldl[5];
-            let t_562053 = edy_dth1_0 * grad_1 + edx_dth1_0 * grad_0;
-            let dp1x_grad_0 = grad_0 + d * s_th1 * t_562053;
+            let t_562053 = edx_dth1_0 * grad_0 + edy_dth1_0 * grad_1;
+            let dp1x_grad_0 = d * s_th1 * t_562053 + grad_0;
             let dp1y_grad_0 = grad_1 - d * c_th1 * t_562053;
             let t_451975 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
-            let dp2x_grad_0 = dp1x_grad_0 + d * s_th2 * t_451975;
+            let dp2x_grad_0 = d * s_th2 * t_451975 + dp1x_grad_0;
             let dp2y_grad_0 = dp1y_grad_0 - d * c_th2 * t_451975;
-            let t_32e867 = edy_dth3_0 * grad_1 + edx_dth3_0 * grad_0;
-            let dp3x_grad_0 = dp2x_grad_0 + d * s_th3 * t_32e867;
+            let t_32e867 = edx_dth3_0 * grad_0 + edy_dth3_0 * grad_1;
+            let dp3x_grad_0 = d * s_th3 * t_32e867 + dp2x_grad_0;
             let dp3y_grad_0 = dp2y_grad_0 - d * c_th3 * t_32e867;
             let adjp3y_grad_0 = dp3y_grad_0 * m;
             let adjp3x_grad_0 = dp3x_grad_0 * m;
-            let adjp2y_grad_0 = adjp3y_grad_0 + dp2y_grad_0 * m;
-            let adjp2x_grad_0 = adjp3x_grad_0 + dp2x_grad_0 * m;
-            let adjp1y_grad_0 = adjp2y_grad_0 + dp1y_grad_0 * m;
-            let adjp1x_grad_0 = adjp2x_grad_0 + dp1x_grad_0 * m;
-            let adjp0y_grad_0 = adjp1y_grad_0 + grad_1 * m;
-            let adjp0x_grad_0 = adjp1x_grad_0 + grad_0 * m;
+            let adjp2y_grad_0 = dp2y_grad_0 * m + adjp3y_grad_0;
+            let adjp2x_grad_0 = dp2x_grad_0 * m + adjp3x_grad_0;
+            let adjp1y_grad_0 = dp1y_grad_0 * m + adjp2y_grad_0;
+            let adjp1x_grad_0 = dp1x_grad_0 * m + adjp2x_grad_0;
+            let adjp0y_grad_0 = grad_1 * m + adjp1y_grad_0;
+            let adjp0x_grad_0 = grad_0 * m + adjp1x_grad_0;
             let ggrad2_0 = grad_2 * j;
-            let ggrad3_0 = j * t_562053
-                + d * (adjp1x_grad_0 * s_th1 - adjp1y_grad_0 * c_th1);
-            let ggrad4_0 = j * t_451975
-                + d * (adjp2x_grad_0 * s_th2 - adjp2y_grad_0 * c_th2);
+            let ggrad3_0 = d * (adjp1x_grad_0 * s_th1 - adjp1y_grad_0 * c_th1)
+                + j * t_562053;
+            let ggrad4_0 = d * (adjp2x_grad_0 * s_th2 - adjp2y_grad_0 * c_th2)
+                + j * t_451975;
             let ggrad5_0 = d * (adjp3x_grad_0 * s_th3 - adjp3y_grad_0 * c_th3)
                 + j * t_32e867;
             let dp1x_v_0 = dx + d * dth1 * s_th1;
             let dp1y_v_0 = dy - d * dth1 * c_th1;
-            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2x_v_0 = d * dth2 * s_th2 + dp1x_v_0;
             let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
-            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3x_v_0 = d * dth3 * s_th3 + dp2x_v_0;
             let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
             let adjp3y_v_0 = dp3y_v_0 * m;
             let adjp3x_v_0 = dp3x_v_0 * m;
-            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
-            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
-            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
-            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
-            let adjp0y_v_0 = adjp1y_v_0 + m * dy;
-            let adjp0x_v_0 = adjp1x_v_0 + m * dx;
+            let adjp2y_v_0 = dp2y_v_0 * m + adjp3y_v_0;
+            let adjp2x_v_0 = dp2x_v_0 * m + adjp3x_v_0;
+            let adjp1y_v_0 = dp1y_v_0 * m + adjp2y_v_0;
+            let adjp1x_v_0 = dp1x_v_0 * m + adjp2x_v_0;
+            let adjp0y_v_0 = m * dy + adjp1y_v_0;
+            let adjp0x_v_0 = m * dx + adjp1x_v_0;
             let gv2_0 = j * dth0;
             let gv3_0 = j * dth1 + d * (adjp1x_v_0 * s_th1 - adjp1y_v_0 * c_th1);
-            let gv4_0 = d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2) + j * dth2;
+            let gv4_0 = j * dth2 + d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2);
             let gv5_0 = j * dth3 + d * (adjp3x_v_0 * s_th3 - adjp3y_v_0 * c_th3);
-            let dp1x_zp_0 = z_p_0 + z_p_3 * d * s_th1;
+            let dp1x_zp_0 = z_p_3 * d * s_th1 + z_p_0;
             let dp1y_zp_0 = z_p_1 - z_p_3 * d * c_th1;
-            let dp2x_zp_0 = dp1x_zp_0 + z_p_4 * d * s_th2;
+            let dp2x_zp_0 = z_p_4 * d * s_th2 + dp1x_zp_0;
             let dp2y_zp_0 = dp1y_zp_0 - z_p_4 * d * c_th2;
-            let dp3x_zp_0 = dp2x_zp_0 + z_p_5 * d * s_th3;
+            let dp3x_zp_0 = z_p_5 * d * s_th3 + dp2x_zp_0;
             let dp3y_zp_0 = dp2y_zp_0 - z_p_5 * d * c_th3;
             let adjp3y_zp_0 = dp3y_zp_0 * m;
             let adjp3x_zp_0 = dp3x_zp_0 * m;
-            let adjp2y_zp_0 = adjp3y_zp_0 + dp2y_zp_0 * m;
-            let adjp2x_zp_0 = adjp3x_zp_0 + dp2x_zp_0 * m;
-            let adjp1y_zp_0 = adjp2y_zp_0 + dp1y_zp_0 * m;
-            let adjp1x_zp_0 = adjp2x_zp_0 + dp1x_zp_0 * m;
-            let adjp0y_zp_0 = adjp1y_zp_0 + z_p_1 * m;
-            let adjp0x_zp_0 = adjp1x_zp_0 + z_p_0 * m;
+            let adjp2y_zp_0 = dp2y_zp_0 * m + adjp3y_zp_0;
+            let adjp2x_zp_0 = dp2x_zp_0 * m + adjp3x_zp_0;
+            let adjp1y_zp_0 = dp1y_zp_0 * m + adjp2y_zp_0;
+            let adjp1x_zp_0 = dp1x_zp_0 * m + adjp2x_zp_0;
+            let adjp0y_zp_0 = z_p_1 * m + adjp1y_zp_0;
+            let adjp0x_zp_0 = z_p_0 * m + adjp1x_zp_0;
             let gzp2_0 = z_p_2 * j;
-            let gzp3_0 = z_p_3 * j + d * (adjp1x_zp_0 * s_th1 - adjp1y_zp_0 * c_th1);
-            let gzp4_0 = z_p_4 * j + d * (adjp2x_zp_0 * s_th2 - adjp2y_zp_0 * c_th2);
+            let gzp3_0 = d * (adjp1x_zp_0 * s_th1 - adjp1y_zp_0 * c_th1) + z_p_3 * j;
+            let gzp4_0 = d * (adjp2x_zp_0 * s_th2 - adjp2y_zp_0 * c_th2) + z_p_4 * j;
             let gzp5_0 = d * (adjp3x_zp_0 * s_th3 - adjp3y_zp_0 * c_th3) + z_p_5 * j;
             let t_814119 = z_p_3 * d * dth1 * c_th1;
             let dp1x_zp_tv_0 = t_814119;
@@ -3707,14 +3699,14 @@ pub mod ntrailer3 {
             let t_4527cd = z_p_5 * d * dth3 * c_th3;
             let dp3x_zp_tv_0 = dp2x_zp_tv_0 + t_4527cd;
             let adjp3x_zp_tv_0 = dp3x_zp_tv_0 * m;
-            let adjp2x_zp_tv_0 = adjp3x_zp_tv_0 + dp2x_zp_tv_0 * m;
-            let adjp1x_zp_tv_0 = adjp2x_zp_tv_0 + dp1x_zp_tv_0 * m;
+            let adjp2x_zp_tv_0 = dp2x_zp_tv_0 * m + adjp3x_zp_tv_0;
+            let adjp1x_zp_tv_0 = dp1x_zp_tv_0 * m + adjp2x_zp_tv_0;
             let dp1x_v_tzp_0 = t_814119;
             let dp2x_v_tzp_0 = dp1x_v_tzp_0 + t_0865d4;
             let dp3x_v_tzp_0 = dp2x_v_tzp_0 + t_4527cd;
             let adjp3x_v_tzp_0 = dp3x_v_tzp_0 * m;
-            let adjp2x_v_tzp_0 = adjp3x_v_tzp_0 + dp2x_v_tzp_0 * m;
-            let adjp1x_v_tzp_0 = adjp2x_v_tzp_0 + dp1x_v_tzp_0 * m;
+            let adjp2x_v_tzp_0 = dp2x_v_tzp_0 * m + adjp3x_v_tzp_0;
+            let adjp1x_v_tzp_0 = dp1x_v_tzp_0 * m + adjp2x_v_tzp_0;
             let t_86eca7 = z_p_3 * d * dth1 * s_th1;
             let dp1y_zp_tv_0 = t_86eca7;
             let t_028e7a = z_p_4 * d * dth2 * s_th2;
@@ -3722,71 +3714,71 @@ pub mod ntrailer3 {
             let t_05557b = z_p_5 * d * dth3 * s_th3;
             let dp3y_zp_tv_0 = dp2y_zp_tv_0 + t_05557b;
             let adjp3y_zp_tv_0 = dp3y_zp_tv_0 * m;
-            let adjp2y_zp_tv_0 = adjp3y_zp_tv_0 + dp2y_zp_tv_0 * m;
-            let adjp1y_zp_tv_0 = adjp2y_zp_tv_0 + dp1y_zp_tv_0 * m;
+            let adjp2y_zp_tv_0 = dp2y_zp_tv_0 * m + adjp3y_zp_tv_0;
+            let adjp1y_zp_tv_0 = dp1y_zp_tv_0 * m + adjp2y_zp_tv_0;
             let dp1y_v_tzp_0 = t_86eca7;
             let dp2y_v_tzp_0 = dp1y_v_tzp_0 + t_028e7a;
             let dp3y_v_tzp_0 = dp2y_v_tzp_0 + t_05557b;
             let adjp3y_v_tzp_0 = dp3y_v_tzp_0 * m;
-            let adjp2y_v_tzp_0 = adjp3y_v_tzp_0 + dp2y_v_tzp_0 * m;
-            let adjp1y_v_tzp_0 = adjp2y_v_tzp_0 + dp1y_v_tzp_0 * m;
+            let adjp2y_v_tzp_0 = dp2y_v_tzp_0 * m + adjp3y_v_tzp_0;
+            let adjp1y_v_tzp_0 = dp1y_v_tzp_0 * m + adjp2y_v_tzp_0;
             let t_e9f60c = dth1 * (adjp1y_zp_0 * s_th1 + adjp1x_zp_0 * c_th1);
             let gzp3_tv_0 = d
-                * (t_e9f60c + adjp1x_zp_tv_0 * s_th1 - adjp1y_zp_tv_0 * c_th1);
-            let t_ad141d = z_p_3 * (adjp1x_v_0 * c_th1 + adjp1y_v_0 * s_th1);
+                * (adjp1x_zp_tv_0 * s_th1 + t_e9f60c - adjp1y_zp_tv_0 * c_th1);
+            let t_ad141d = z_p_3 * (adjp1y_v_0 * s_th1 + adjp1x_v_0 * c_th1);
             let gv3_tzp_0 = d
-                * (t_ad141d + adjp1x_v_tzp_0 * s_th1 - adjp1y_v_tzp_0 * c_th1);
-            let t_ae8654 = dth2 * (adjp2x_zp_0 * c_th2 + adjp2y_zp_0 * s_th2);
+                * (adjp1x_v_tzp_0 * s_th1 + t_ad141d - adjp1y_v_tzp_0 * c_th1);
+            let t_ae8654 = dth2 * (adjp2y_zp_0 * s_th2 + adjp2x_zp_0 * c_th2);
             let gzp4_tv_0 = d
-                * (t_ae8654 + adjp2x_zp_tv_0 * s_th2 - adjp2y_zp_tv_0 * c_th2);
+                * (adjp2x_zp_tv_0 * s_th2 + t_ae8654 - adjp2y_zp_tv_0 * c_th2);
             let t_d39d71 = z_p_4 * (adjp2y_v_0 * s_th2 + adjp2x_v_0 * c_th2);
             let gv4_tzp_0 = d
                 * (adjp2x_v_tzp_0 * s_th2 + t_d39d71 - adjp2y_v_tzp_0 * c_th2);
-            let t_e87032 = dth3 * (adjp3x_zp_0 * c_th3 + adjp3y_zp_0 * s_th3);
+            let t_e87032 = dth3 * (adjp3y_zp_0 * s_th3 + adjp3x_zp_0 * c_th3);
             let gzp5_tv_0 = d
                 * (adjp3x_zp_tv_0 * s_th3 + t_e87032 - adjp3y_zp_tv_0 * c_th3);
-            let t_2d8608 = z_p_5 * (adjp3x_v_0 * c_th3 + adjp3y_v_0 * s_th3);
+            let t_2d8608 = z_p_5 * (adjp3y_v_0 * s_th3 + adjp3x_v_0 * c_th3);
             let gv5_tzp_0 = d
-                * (t_2d8608 + adjp3x_v_tzp_0 * s_th3 - adjp3y_v_tzp_0 * c_th3);
+                * (adjp3x_v_tzp_0 * s_th3 + t_2d8608 - adjp3y_v_tzp_0 * c_th3);
             let zdot_dth1_0 = -((dth1 * (dp1x_zp_0 * c_th1 + dp1y_zp_0 * s_th1)
                 + dp1x_zp_tv_0 * s_th1 - dp1y_zp_tv_0 * c_th1) * inv_d);
             let dp1x_zdot_0 = zdot_dth1_0 * d * s_th1;
             let dp1y_zdot_0 = -(zdot_dth1_0 * d * c_th1);
-            let zdot_dth2_0 = -(dp2x_zp_tv_0 * s_th2
-                + dth2 * (dp2x_zp_0 * c_th2 + dp2y_zp_0 * s_th2) - dp2y_zp_tv_0 * c_th2
+            let zdot_dth2_0 = -(dth2 * (dp2x_zp_0 * c_th2 + dp2y_zp_0 * s_th2)
+                + dp2x_zp_tv_0 * s_th2 - dp2y_zp_tv_0 * c_th2
                 + (dp1x_zdot_0 * s_th2 - dp1y_zdot_0 * c_th2)) * inv_d;
-            let dp2x_zdot_0 = dp1x_zdot_0 + zdot_dth2_0 * d * s_th2;
+            let dp2x_zdot_0 = zdot_dth2_0 * d * s_th2 + dp1x_zdot_0;
             let dp2y_zdot_0 = dp1y_zdot_0 - zdot_dth2_0 * d * c_th2;
-            let zdot_dth3_0 = -(dp2x_zdot_0 * s_th3 - dp2y_zdot_0 * c_th3
-                + (dth3 * (dp3y_zp_0 * s_th3 + dp3x_zp_0 * c_th3) + dp3x_zp_tv_0 * s_th3
-                    - dp3y_zp_tv_0 * c_th3)) * inv_d;
-            let dp3x_zdot_0 = dp2x_zdot_0 + zdot_dth3_0 * d * s_th3;
+            let zdot_dth3_0 = -(dth3 * (dp3x_zp_0 * c_th3 + dp3y_zp_0 * s_th3)
+                + dp3x_zp_tv_0 * s_th3 - dp3y_zp_tv_0 * c_th3
+                + (dp2x_zdot_0 * s_th3 - dp2y_zdot_0 * c_th3)) * inv_d;
+            let dp3x_zdot_0 = zdot_dth3_0 * d * s_th3 + dp2x_zdot_0;
             let dp3y_zdot_0 = dp2y_zdot_0 - zdot_dth3_0 * d * c_th3;
             let adjp3y_zdot_0 = dp3y_zdot_0 * m;
             let adjp3x_zdot_0 = dp3x_zdot_0 * m;
-            let adjp2y_zdot_0 = adjp3y_zdot_0 + dp2y_zdot_0 * m;
-            let adjp2x_zdot_0 = adjp3x_zdot_0 + dp2x_zdot_0 * m;
-            let adjp1y_zdot_0 = adjp2y_zdot_0 + dp1y_zdot_0 * m;
-            let adjp1x_zdot_0 = adjp2x_zdot_0 + dp1x_zdot_0 * m;
-            let gzdot3_0 = zdot_dth1_0 * j
-                + d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1);
-            let gzdot4_0 = zdot_dth2_0 * j
-                + d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2);
+            let adjp2y_zdot_0 = dp2y_zdot_0 * m + adjp3y_zdot_0;
+            let adjp2x_zdot_0 = dp2x_zdot_0 * m + adjp3x_zdot_0;
+            let adjp1y_zdot_0 = dp1y_zdot_0 * m + adjp2y_zdot_0;
+            let adjp1x_zdot_0 = dp1x_zdot_0 * m + adjp2x_zdot_0;
+            let gzdot3_0 = d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1)
+                + zdot_dth1_0 * j;
+            let gzdot4_0 = d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2)
+                + zdot_dth2_0 * j;
             let gzdot5_0 = d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3)
                 + zdot_dth3_0 * j;
             let t_265414 = s_th2
-                - (0.5 * (gv4_tzp_0 + gzp4_tv_0 - d * (t_ae8654 + t_d39d71)) + gzdot4_0);
+                - (0.5 * (gzp4_tv_0 + gv4_tzp_0 - d * (t_ae8654 + t_d39d71)) + gzdot4_0);
             let t_11ab57 = s_th1
-                - (gzdot3_0 + 0.5 * (gv3_tzp_0 + gzp3_tv_0 - d * (t_ad141d + t_e9f60c)));
+                - (0.5 * (gzp3_tv_0 + gv3_tzp_0 - d * (t_e9f60c + t_ad141d)) + gzdot3_0);
             let t_8f6e80 = s_th3
-                - (gzdot5_0 + 0.5 * (gv5_tzp_0 + gzp5_tv_0 - d * (t_2d8608 + t_e87032)));
-            let t_062ac0 = x + edx_dth2_0 * t_265414 + edx_dth1_0 * t_11ab57
+                - (0.5 * (gzp5_tv_0 + gv5_tzp_0 - d * (t_e87032 + t_2d8608)) + gzdot5_0);
+            let t_062ac0 = x + edx_dth1_0 * t_11ab57 + edx_dth2_0 * t_265414
                 + edx_dth3_0 * t_8f6e80
-                - (0.5 * (adjp1x_v_tzp_0 + adjp1x_zp_tv_0) + adjp1x_zdot_0);
+                - (0.5 * (adjp1x_zp_tv_0 + adjp1x_v_tzp_0) + adjp1x_zdot_0);
             let zdot_fwd_0 = t_062ac0;
-            let t_bc4b84 = y + edy_dth2_0 * t_265414 + edy_dth1_0 * t_11ab57
+            let t_bc4b84 = y + edy_dth1_0 * t_11ab57 + edy_dth2_0 * t_265414
                 + edy_dth3_0 * t_8f6e80
-                - (rkkt_ldl[0] * t_062ac0 + 0.5 * (adjp1y_v_tzp_0 + adjp1y_zp_tv_0)
+                - (rkkt_ldl[0] * t_062ac0 + 0.5 * (adjp1y_zp_tv_0 + adjp1y_v_tzp_0)
                     + adjp1y_zdot_0);
             let zdot_fwd_1 = t_bc4b84;
             let zdot_fwd_2 = s_th0;
@@ -3795,28 +3787,28 @@ pub mod ntrailer3 {
             let t_a52d1e = rkkt_ldl[4] * zdot_fwd_1
                 - rkkt_ldl[6] * rkkt_ldl[2] * zdot_fwd_3;
             let zdot_0 = rkkt_ldl[3] * zdot_fwd_0
-                - (rkkt_ldl[6] * rkkt_ldl[1] * zdot_fwd_3 + rkkt_ldl[0] * t_a52d1e);
+                - (rkkt_ldl[0] * t_a52d1e + rkkt_ldl[6] * rkkt_ldl[1] * zdot_fwd_3);
             let zdot_1 = t_a52d1e;
             let zdot_2 = rkkt_ldl[5] * zdot_fwd_2;
 
             let gamma_2 = SVector::from([
-                -(adjp0x_zp_0 * ki + adjp0x_v_0 * kd + adjp0x_grad_0 * kp),
-                -(adjp0y_grad_0 * kp + adjp0y_zp_0 * ki + adjp0y_v_0 * kd),
-                -(gv2_0 * kd + gzp2_0 * ki + ggrad2_0 * kp),
+                -(adjp0x_grad_0 * kp + adjp0x_v_0 * kd + adjp0x_zp_0 * ki),
+                -(adjp0y_grad_0 * kp + adjp0y_v_0 * kd + adjp0y_zp_0 * ki),
+                -(ggrad2_0 * kp + gv2_0 * kd + gzp2_0 * ki),
                 -(ggrad3_0 * kp + gv3_0 * kd + gzp3_0 * ki),
-                -(gv4_0 * kd + gzp4_0 * ki + ggrad4_0 * kp),
-                -(gv5_0 * kd + ggrad5_0 * kp + gzp5_0 * ki),
+                -(ggrad4_0 * kp + gv4_0 * kd + gzp4_0 * ki),
+                -(ggrad5_0 * kp + gv5_0 * kd + gzp5_0 * ki),
             ]);
             let z_next = SVector::from([
-                z_p_0 + zdot_0 * period,
-                z_p_1 + zdot_1 * period,
-                z_p_2 + zdot_2 * period,
-                z_p_3
-                    + period * (zdot_dth1_0 + edx_dth1_0 * zdot_0 + edy_dth1_0 * zdot_1),
-                z_p_4
-                    + period * (zdot_dth2_0 + edy_dth2_0 * zdot_1 + edx_dth2_0 * zdot_0),
-                z_p_5
-                    + period * (zdot_dth3_0 + edy_dth3_0 * zdot_1 + edx_dth3_0 * zdot_0),
+                zdot_0 * period + z_p_0,
+                zdot_1 * period + z_p_1,
+                zdot_2 * period + z_p_2,
+                period * (edx_dth1_0 * zdot_0 + edy_dth1_0 * zdot_1 + zdot_dth1_0)
+                    + z_p_3,
+                period * (edx_dth2_0 * zdot_0 + edy_dth2_0 * zdot_1 + zdot_dth2_0)
+                    + z_p_4,
+                period * (edx_dth3_0 * zdot_0 + edy_dth3_0 * zdot_1 + zdot_dth3_0)
+                    + z_p_5,
             ]);
             finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
             Ok((gamma_2, z_next))

@@ -489,22 +489,22 @@ pub mod spherical_robot {
             let m = self.m;
             let r = self.r;
 
-            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
-            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_0 = m * (r * r) * (q00 * q00 + q10 * q10) + j0;
+            let t_978413 = m * (r * r) * (q00 * q01 + q10 * q11);
             let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
             let rkkt_2 = t_ce77f1;
             let rkkt_3 = t_978413;
-            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
+            let rkkt_4 = m * (r * r) * (q01 * q01 + q11 * q11) + j1;
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
             let rkkt_5 = t_087900;
             let rkkt_6 = t_ce77f1;
             let rkkt_7 = t_087900;
-            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let rkkt_8 = m * (r * r) * (q02 * q02 + q12 * q12) + j2;
             let t_0a340b = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
             let t_79ed33 = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
             let t_687e3d = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
-            let t_d86a20 = rkkt_0 * t_0a340b + rkkt_2 * t_79ed33 + rkkt_1 * t_687e3d;
+            let t_d86a20 = rkkt_0 * t_0a340b + rkkt_1 * t_687e3d + rkkt_2 * t_79ed33;
             let rkkt_inv_0 = t_0a340b / t_d86a20;
             let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_d86a20;
             let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_d86a20;
@@ -564,14 +564,14 @@ pub mod spherical_robot {
                 * (rkkt_inv[0] * t_4c03b5 + rkkt_inv[1] * t_44a0fb
                     + rkkt_inv[2] * t_e5b2ae);
             let grad_1 = kx * r
-                * (rkkt_inv[3] * t_4c03b5 + rkkt_inv[5] * t_e5b2ae
-                    + rkkt_inv[4] * t_44a0fb);
+                * (rkkt_inv[3] * t_4c03b5 + rkkt_inv[4] * t_44a0fb
+                    + rkkt_inv[5] * t_e5b2ae);
             let grad_2 = kx * r
-                * (rkkt_inv[7] * t_44a0fb + rkkt_inv[8] * t_e5b2ae
-                    + rkkt_inv[6] * t_4c03b5);
+                * (rkkt_inv[6] * t_4c03b5 + rkkt_inv[7] * t_44a0fb
+                    + rkkt_inv[8] * t_e5b2ae);
 
-            let t_0828d4 = q11 * grad_1 + q12 * grad_2 + q10 * grad_0;
-            let t_98289e = -(q01 * grad_1 + q02 * grad_2 + q00 * grad_0);
+            let t_0828d4 = q10 * grad_0 + q11 * grad_1 + q12 * grad_2;
+            let t_98289e = -(q00 * grad_0 + q01 * grad_1 + q02 * grad_2);
             let p_d_grad_v = SVector::from([
                 grad_0,
                 grad_1,
@@ -669,7 +669,7 @@ pub mod spherical_robot {
             ]);
             let contraction = rows([
                 [0.0, 0.5 * w2 * (j0 + j1 - j2), 0.5 * w1 * (j1 - (j0 + j2)), 0.0, 0.0],
-                [0.5 * w2 * (j2 - (j1 + j0)), 0.0, 0.5 * w0 * (j1 + j2 - j0), 0.0, 0.0],
+                [0.5 * w2 * (j2 - (j0 + j1)), 0.0, 0.5 * w0 * (j1 + j2 - j0), 0.0, 0.0],
                 [0.5 * w1 * (j0 + j2 - j1), 0.5 * w0 * (j0 - (j1 + j2)), 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
@@ -695,11 +695,11 @@ pub mod spherical_robot {
             let udot_y = solve(
                 &kkt_lu,
                 [
-                    adot_wy[0] + gdot_uy[0],
-                    adot_wy[1] + gdot_uy[1],
-                    adot_wy[2] + gdot_uy[2],
-                    adot_wy[3] + gdot_uy[3],
-                    adot_wy[4] + gdot_uy[4],
+                    gdot_uy[0] + adot_wy[0],
+                    gdot_uy[1] + adot_wy[1],
+                    gdot_uy[2] + adot_wy[2],
+                    gdot_uy[3] + adot_wy[3],
+                    gdot_uy[4] + adot_wy[4],
                     adot_uy[0],
                     adot_uy[1],
                 ],
@@ -729,11 +729,11 @@ pub mod spherical_robot {
             let udot_y2 = solve(
                 &kkt_lu,
                 [
-                    adot_wy2[0] + gdot_uy2[0],
-                    adot_wy2[1] + gdot_uy2[1],
-                    adot_wy2[2] + gdot_uy2[2],
-                    adot_wy2[3] + gdot_uy2[3],
-                    adot_wy2[4] + gdot_uy2[4],
+                    gdot_uy2[0] + adot_wy2[0],
+                    gdot_uy2[1] + adot_wy2[1],
+                    gdot_uy2[2] + adot_wy2[2],
+                    gdot_uy2[3] + adot_wy2[3],
+                    gdot_uy2[4] + adot_wy2[4],
                     adot_uy2[0],
                     adot_uy2[1],
                 ],
@@ -763,11 +763,11 @@ pub mod spherical_robot {
             let udot_y3 = solve(
                 &kkt_lu,
                 [
-                    adot_wy3[0] + gdot_uy3[0],
-                    adot_wy3[1] + gdot_uy3[1],
-                    adot_wy3[2] + gdot_uy3[2],
-                    adot_wy3[3] + gdot_uy3[3],
-                    adot_wy3[4] + gdot_uy3[4],
+                    gdot_uy3[0] + adot_wy3[0],
+                    gdot_uy3[1] + adot_wy3[1],
+                    gdot_uy3[2] + adot_wy3[2],
+                    gdot_uy3[3] + adot_wy3[3],
+                    gdot_uy3[4] + adot_wy3[4],
                     adot_uy3[0],
                     adot_uy3[1],
                 ],
@@ -797,11 +797,11 @@ pub mod spherical_robot {
             let udot_y4 = solve(
                 &kkt_lu,
                 [
-                    adot_wy4[0] + gdot_uy4[0],
-                    adot_wy4[1] + gdot_uy4[1],
-                    adot_wy4[2] + gdot_uy4[2],
-                    adot_wy4[3] + gdot_uy4[3],
-                    adot_wy4[4] + gdot_uy4[4],
+                    gdot_uy4[0] + adot_wy4[0],
+                    gdot_uy4[1] + adot_wy4[1],
+                    gdot_uy4[2] + adot_wy4[2],
+                    gdot_uy4[3] + adot_wy4[3],
+                    gdot_uy4[4] + adot_wy4[4],
                     adot_uy4[0],
                     adot_uy4[1],
                 ],
@@ -831,11 +831,11 @@ pub mod spherical_robot {
             let udot_y5 = solve(
                 &kkt_lu,
                 [
-                    adot_wy5[0] + gdot_uy5[0],
-                    adot_wy5[1] + gdot_uy5[1],
-                    adot_wy5[2] + gdot_uy5[2],
-                    adot_wy5[3] + gdot_uy5[3],
-                    adot_wy5[4] + gdot_uy5[4],
+                    gdot_uy5[0] + adot_wy5[0],
+                    gdot_uy5[1] + adot_wy5[1],
+                    gdot_uy5[2] + adot_wy5[2],
+                    gdot_uy5[3] + adot_wy5[3],
+                    gdot_uy5[4] + adot_wy5[4],
                     adot_uy5[0],
                     adot_uy5[1],
                 ],
@@ -861,39 +861,39 @@ pub mod spherical_robot {
 
             let nabla_p_dstar_perp = rows([
                 [
-                    c_uy[0] + g_udot_y[0] - (gdot_uy[0] + g_u_c_ginv_y[0]),
-                    c_uy2[0] + g_udot_y2[0] - (gdot_uy2[0] + g_u_c_ginv_y2[0]),
-                    c_uy3[0] + g_udot_y3[0] - (gdot_uy3[0] + g_u_c_ginv_y3[0]),
-                    c_uy4[0] + g_udot_y4[0] - (g_u_c_ginv_y4[0] + gdot_uy4[0]),
-                    c_uy5[0] + g_udot_y5[0] - (gdot_uy5[0] + g_u_c_ginv_y5[0]),
+                    g_udot_y[0] + c_uy[0] - (gdot_uy[0] + g_u_c_ginv_y[0]),
+                    g_udot_y2[0] + c_uy2[0] - (gdot_uy2[0] + g_u_c_ginv_y2[0]),
+                    g_udot_y3[0] + c_uy3[0] - (gdot_uy3[0] + g_u_c_ginv_y3[0]),
+                    g_udot_y4[0] + c_uy4[0] - (gdot_uy4[0] + g_u_c_ginv_y4[0]),
+                    g_udot_y5[0] + c_uy5[0] - (gdot_uy5[0] + g_u_c_ginv_y5[0]),
                 ],
                 [
-                    c_uy[1] + g_udot_y[1] - (gdot_uy[1] + g_u_c_ginv_y[1]),
-                    c_uy2[1] + g_udot_y2[1] - (g_u_c_ginv_y2[1] + gdot_uy2[1]),
-                    c_uy3[1] + g_udot_y3[1] - (gdot_uy3[1] + g_u_c_ginv_y3[1]),
-                    c_uy4[1] + g_udot_y4[1] - (gdot_uy4[1] + g_u_c_ginv_y4[1]),
-                    c_uy5[1] + g_udot_y5[1] - (g_u_c_ginv_y5[1] + gdot_uy5[1]),
+                    g_udot_y[1] + c_uy[1] - (gdot_uy[1] + g_u_c_ginv_y[1]),
+                    g_udot_y2[1] + c_uy2[1] - (gdot_uy2[1] + g_u_c_ginv_y2[1]),
+                    g_udot_y3[1] + c_uy3[1] - (gdot_uy3[1] + g_u_c_ginv_y3[1]),
+                    g_udot_y4[1] + c_uy4[1] - (gdot_uy4[1] + g_u_c_ginv_y4[1]),
+                    g_udot_y5[1] + c_uy5[1] - (gdot_uy5[1] + g_u_c_ginv_y5[1]),
                 ],
                 [
-                    c_uy[2] + g_udot_y[2] - (gdot_uy[2] + g_u_c_ginv_y[2]),
-                    c_uy2[2] + g_udot_y2[2] - (gdot_uy2[2] + g_u_c_ginv_y2[2]),
-                    c_uy3[2] + g_udot_y3[2] - (g_u_c_ginv_y3[2] + gdot_uy3[2]),
-                    c_uy4[2] + g_udot_y4[2] - (g_u_c_ginv_y4[2] + gdot_uy4[2]),
-                    c_uy5[2] + g_udot_y5[2] - (gdot_uy5[2] + g_u_c_ginv_y5[2]),
+                    g_udot_y[2] + c_uy[2] - (gdot_uy[2] + g_u_c_ginv_y[2]),
+                    g_udot_y2[2] + c_uy2[2] - (gdot_uy2[2] + g_u_c_ginv_y2[2]),
+                    g_udot_y3[2] + c_uy3[2] - (gdot_uy3[2] + g_u_c_ginv_y3[2]),
+                    g_udot_y4[2] + c_uy4[2] - (gdot_uy4[2] + g_u_c_ginv_y4[2]),
+                    g_udot_y5[2] + c_uy5[2] - (gdot_uy5[2] + g_u_c_ginv_y5[2]),
                 ],
                 [
-                    c_uy[3] + g_udot_y[3] - (g_u_c_ginv_y[3] + gdot_uy[3]),
-                    c_uy2[3] + g_udot_y2[3] - (g_u_c_ginv_y2[3] + gdot_uy2[3]),
-                    c_uy3[3] + g_udot_y3[3] - (g_u_c_ginv_y3[3] + gdot_uy3[3]),
-                    c_uy4[3] + g_udot_y4[3] - (gdot_uy4[3] + g_u_c_ginv_y4[3]),
-                    c_uy5[3] + g_udot_y5[3] - (g_u_c_ginv_y5[3] + gdot_uy5[3]),
+                    g_udot_y[3] + c_uy[3] - (gdot_uy[3] + g_u_c_ginv_y[3]),
+                    g_udot_y2[3] + c_uy2[3] - (gdot_uy2[3] + g_u_c_ginv_y2[3]),
+                    g_udot_y3[3] + c_uy3[3] - (gdot_uy3[3] + g_u_c_ginv_y3[3]),
+                    g_udot_y4[3] + c_uy4[3] - (gdot_uy4[3] + g_u_c_ginv_y4[3]),
+                    g_udot_y5[3] + c_uy5[3] - (gdot_uy5[3] + g_u_c_ginv_y5[3]),
                 ],
                 [
-                    c_uy[4] + g_udot_y[4] - (g_u_c_ginv_y[4] + gdot_uy[4]),
-                    c_uy2[4] + g_udot_y2[4] - (gdot_uy2[4] + g_u_c_ginv_y2[4]),
-                    c_uy3[4] + g_udot_y3[4] - (gdot_uy3[4] + g_u_c_ginv_y3[4]),
-                    c_uy4[4] + g_udot_y4[4] - (g_u_c_ginv_y4[4] + gdot_uy4[4]),
-                    c_uy5[4] + g_udot_y5[4] - (g_u_c_ginv_y5[4] + gdot_uy5[4]),
+                    g_udot_y[4] + c_uy[4] - (gdot_uy[4] + g_u_c_ginv_y[4]),
+                    g_udot_y2[4] + c_uy2[4] - (gdot_uy2[4] + g_u_c_ginv_y2[4]),
+                    g_udot_y3[4] + c_uy3[4] - (gdot_uy3[4] + g_u_c_ginv_y3[4]),
+                    g_udot_y4[4] + c_uy4[4] - (gdot_uy4[4] + g_u_c_ginv_y4[4]),
+                    g_udot_y5[4] + c_uy5[4] - (gdot_uy5[4] + g_u_c_ginv_y5[4]),
                 ],
             ]);
             finite("nabla_projection", &[nabla_p_dstar_perp.as_slice()])?;
@@ -947,27 +947,24 @@ pub mod spherical_robot {
             let t_3212e7 = q10 * w1 - q11 * w0;
             let t_ac2b43 = q11 * w2 - q12 * w1;
             let t_9517ba = q12 * w0 - q10 * w2;
-            let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
-            let t_da68b8 = gamma_w1
-                + r
-                    * (q11 * (gamma_dx + m * r * t_7ac695)
-                        - q01 * (gamma_dy + m * r * t_ef10b8)) - t_93e43a;
+            let t_7ac695 = -(w0 * t_ac2b43 + w1 * t_9517ba + w2 * t_3212e7);
+            let t_da68b8 = r
+                * (q11 * (m * r * t_7ac695 + gamma_dx)
+                    - q01 * (m * r * t_ef10b8 + gamma_dy)) + gamma_w1 - t_93e43a;
             let t_5202f8 = 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
-            let t_121ec0 = gamma_w0
-                + r
-                    * (q10 * (gamma_dx + m * r * t_7ac695)
-                        - q00 * (gamma_dy + m * r * t_ef10b8)) - t_5202f8;
+            let t_121ec0 = r
+                * (q10 * (m * r * t_7ac695 + gamma_dx)
+                    - q00 * (m * r * t_ef10b8 + gamma_dy)) + gamma_w0 - t_5202f8;
             let t_827457 = 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
-            let t_65791a = gamma_w2
-                + r
-                    * (q12 * (gamma_dx + m * r * t_7ac695)
-                        - q02 * (gamma_dy + m * r * t_ef10b8)) - t_827457;
-            let force_0 = rkkt_inv[1] * t_da68b8 + rkkt_inv[0] * t_121ec0
+            let t_65791a = r
+                * (q12 * (m * r * t_7ac695 + gamma_dx)
+                    - q02 * (m * r * t_ef10b8 + gamma_dy)) + gamma_w2 - t_827457;
+            let force_0 = rkkt_inv[0] * t_121ec0 + rkkt_inv[1] * t_da68b8
                 + rkkt_inv[2] * t_65791a;
             let force_1 = rkkt_inv[3] * t_121ec0 + rkkt_inv[4] * t_da68b8
                 + rkkt_inv[5] * t_65791a;
-            let force_2 = rkkt_inv[8] * t_65791a + rkkt_inv[6] * t_121ec0
-                + rkkt_inv[7] * t_da68b8;
+            let force_2 = rkkt_inv[6] * t_121ec0 + rkkt_inv[7] * t_da68b8
+                + rkkt_inv[8] * t_65791a;
             let metric_matrix = rows([
                 [j0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, j1, 0.0, 0.0, 0.0],
@@ -988,7 +985,7 @@ pub mod spherical_robot {
             ]);
             let contraction = rows([
                 [0.0, 0.5 * w2 * (j0 + j1 - j2), 0.5 * w1 * (j1 - (j0 + j2)), 0.0, 0.0],
-                [0.5 * w2 * (j2 - (j1 + j0)), 0.0, 0.5 * w0 * (j1 + j2 - j0), 0.0, 0.0],
+                [0.5 * w2 * (j2 - (j0 + j1)), 0.0, 0.5 * w0 * (j1 + j2 - j0), 0.0, 0.0],
                 [0.5 * w1 * (j0 + j2 - j1), 0.5 * w0 * (j0 - (j1 + j2)), 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1024,11 +1021,11 @@ pub mod spherical_robot {
             let udot_y = solve(
                 &kkt_lu,
                 [
-                    adot_wy[0] + gdot_uy[0],
-                    adot_wy[1] + gdot_uy[1],
-                    adot_wy[2] + gdot_uy[2],
-                    adot_wy[3] + gdot_uy[3],
-                    adot_wy[4] + gdot_uy[4],
+                    gdot_uy[0] + adot_wy[0],
+                    gdot_uy[1] + adot_wy[1],
+                    gdot_uy[2] + adot_wy[2],
+                    gdot_uy[3] + adot_wy[3],
+                    gdot_uy[4] + adot_wy[4],
                     adot_uy[0],
                     adot_uy[1],
                 ],
@@ -1053,24 +1050,24 @@ pub mod spherical_robot {
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<5>(0);
 
             let paper = SVector::from([
-                -(c_uy[0] + g_udot_y[0] + gamma_w0
+                -(gamma_w0 + g_udot_y[0] + c_uy[0]
                     - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
-                -(c_uy[1] + g_udot_y[1] + gamma_w1
-                    - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
-                -(c_uy[2] + g_udot_y[2] + gamma_w2
-                    - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
-                -(c_uy[3] + g_udot_y[3] + gamma_dx
-                    - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
-                -(c_uy[4] + g_udot_y[4] + gamma_dy
-                    - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
+                -(gamma_w1 + g_udot_y[1] + c_uy[1]
+                    - (g_u_gamma[1] + gdot_uy[1] + g_u_c_ginv_y[1])),
+                -(gamma_w2 + g_udot_y[2] + c_uy[2]
+                    - (g_u_gamma[2] + gdot_uy[2] + g_u_c_ginv_y[2])),
+                -(gamma_dx + g_udot_y[3] + c_uy[3]
+                    - (g_u_gamma[3] + gdot_uy[3] + g_u_c_ginv_y[3])),
+                -(gamma_dy + g_udot_y[4] + c_uy[4]
+                    - (g_u_gamma[4] + gdot_uy[4] + g_u_c_ginv_y[4])),
             ]);
             let multiplier = SVector::from([
                 force_0 * j0 - (gamma_w0 - t_5202f8),
                 force_1 * j1 - (gamma_w1 - t_93e43a),
                 force_2 * j2 - (gamma_w2 - t_827457),
-                m * r * (q11 * force_1 + q10 * force_0 + q12 * force_2 - t_7ac695)
+                m * r * (q10 * force_0 + q11 * force_1 + q12 * force_2 - t_7ac695)
                     - gamma_dx,
-                m * r * -(t_ef10b8 + q02 * force_2 + q01 * force_1 + q00 * force_0)
+                m * r * -(q00 * force_0 + q01 * force_1 + q02 * force_2 + t_ef10b8)
                     - gamma_dy,
             ]);
             finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
@@ -1126,24 +1123,24 @@ pub mod spherical_robot {
             let t_44a0fb = q11 * x - q01 * y;
             let t_4c03b5 = q10 * x - q00 * y;
             let grad_0 = kx * r
-                * (rkkt_inv[2] * t_e5b2ae + rkkt_inv[1] * t_44a0fb
-                    + rkkt_inv[0] * t_4c03b5);
+                * (rkkt_inv[0] * t_4c03b5 + rkkt_inv[1] * t_44a0fb
+                    + rkkt_inv[2] * t_e5b2ae);
             let grad_1 = kx * r
-                * (rkkt_inv[4] * t_44a0fb + rkkt_inv[5] * t_e5b2ae
-                    + rkkt_inv[3] * t_4c03b5);
+                * (rkkt_inv[3] * t_4c03b5 + rkkt_inv[4] * t_44a0fb
+                    + rkkt_inv[5] * t_e5b2ae);
             let grad_2 = kx * r
-                * (rkkt_inv[7] * t_44a0fb + rkkt_inv[8] * t_e5b2ae
-                    + rkkt_inv[6] * t_4c03b5);
+                * (rkkt_inv[6] * t_4c03b5 + rkkt_inv[7] * t_44a0fb
+                    + rkkt_inv[8] * t_e5b2ae);
 
             let gamma_2 = SVector::from([
-                -(j0 * (grad_0 * kp + ki * z_w0 + kd * w0)),
-                -(j1 * (ki * z_w1 + kd * w1 + grad_1 * kp)),
-                -(j2 * (grad_2 * kp + kd * w2 + ki * z_w2)),
+                -(j0 * (kd * w0 + ki * z_w0 + grad_0 * kp)),
+                -(j1 * (kd * w1 + ki * z_w1 + grad_1 * kp)),
+                -(j2 * (kd * w2 + ki * z_w2 + grad_2 * kp)),
                 -(m
-                    * (kp * r * (q12 * grad_2 + q11 * grad_1 + q10 * grad_0) + ki * z_dx
-                        + kd * dx)),
+                    * (kp * r * (q10 * grad_0 + q11 * grad_1 + q12 * grad_2) + kd * dx
+                        + ki * z_dx)),
                 -(m
-                    * (kd * dy + kp * r * -(q01 * grad_1 + q00 * grad_0 + q02 * grad_2)
+                    * (kp * r * -(q00 * grad_0 + q01 * grad_1 + q02 * grad_2) + kd * dy
                         + ki * z_dy)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
@@ -1188,36 +1185,36 @@ pub mod spherical_robot {
 
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_inv = self.projection_factor(q);
-            let t_1a62d6 = -(z_w1 * (q12 * w0 - q10 * w2) + z_w0 * (q11 * w2 - q12 * w1)
-                + z_w2 * (q10 * w1 - q11 * w0));
-            let t_df86a2 = m * r * t_1a62d6 + kx * x;
-            let t_14d191 = z_w1 * (q02 * w0 - q00 * w2) + z_w2 * (q00 * w1 - q01 * w0)
+            let t_1a62d6 = -(z_w2 * (q10 * w1 - q11 * w0) + z_w1 * (q12 * w0 - q10 * w2)
+                + z_w0 * (q11 * w2 - q12 * w1));
+            let t_df86a2 = kx * x + m * r * t_1a62d6;
+            let t_14d191 = z_w2 * (q00 * w1 - q01 * w0) + z_w1 * (q02 * w0 - q00 * w2)
                 + z_w0 * (q01 * w2 - q02 * w1);
-            let t_6f3775 = m * r * t_14d191 + kx * y;
+            let t_6f3775 = kx * y + m * r * t_14d191;
             let t_fbc11c = r * (q12 * t_df86a2 - q02 * t_6f3775)
                 - 0.5
-                    * (j0 * -(w1 * z_w0 + w0 * z_w1) + j1 * (w0 * z_w1 + w1 * z_w0)
+                    * (j0 * -(w0 * z_w1 + w1 * z_w0) + j1 * (w0 * z_w1 + w1 * z_w0)
                         + j2 * (w0 * z_w1 - w1 * z_w0));
-            let t_738446 = w2 * z_w0 + w0 * z_w2;
+            let t_738446 = w0 * z_w2 + w2 * z_w0;
             let t_95741a = r * (q11 * t_df86a2 - q01 * t_6f3775)
-                - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446);
+                - 0.5 * (j1 * (w2 * z_w0 - w0 * z_w2) + j0 * t_738446 + j2 * -t_738446);
             let t_03e678 = r * (q10 * t_df86a2 - q00 * t_6f3775)
                 - 0.5
-                    * (j0 * (w1 * z_w2 - w2 * z_w1) + j1 * -(w2 * z_w1 + w1 * z_w2)
+                    * (j0 * (w1 * z_w2 - w2 * z_w1) + j1 * -(w1 * z_w2 + w2 * z_w1)
                         + j2 * (w1 * z_w2 + w2 * z_w1));
-            let zdot_0 = rkkt_inv[2] * t_fbc11c + rkkt_inv[1] * t_95741a
-                + rkkt_inv[0] * t_03e678;
+            let zdot_0 = rkkt_inv[0] * t_03e678 + rkkt_inv[1] * t_95741a
+                + rkkt_inv[2] * t_fbc11c;
             let zdot_1 = rkkt_inv[3] * t_03e678 + rkkt_inv[4] * t_95741a
                 + rkkt_inv[5] * t_fbc11c;
-            let zdot_2 = rkkt_inv[7] * t_95741a + rkkt_inv[8] * t_fbc11c
-                + rkkt_inv[6] * t_03e678;
+            let zdot_2 = rkkt_inv[6] * t_03e678 + rkkt_inv[7] * t_95741a
+                + rkkt_inv[8] * t_fbc11c;
 
             let z_dot = SVector::from([
                 zdot_0,
                 zdot_1,
                 zdot_2,
-                r * (q12 * zdot_2 + q11 * zdot_1 + q10 * zdot_0 - t_1a62d6),
-                r * -(q01 * zdot_1 + q00 * zdot_0 + q02 * zdot_2 + t_14d191),
+                r * (q10 * zdot_0 + q11 * zdot_1 + q12 * zdot_2 - t_1a62d6),
+                r * -(q00 * zdot_0 + q01 * zdot_1 + q02 * zdot_2 + t_14d191),
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -1293,22 +1290,22 @@ pub mod spherical_robot {
             let d_dx = self.disturbance[3];
             let d_dy = self.disturbance[4];
 
-            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
-            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_0 = m * (r * r) * (q00 * q00 + q10 * q10) + j0;
+            let t_978413 = m * (r * r) * (q00 * q01 + q10 * q11);
             let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
             let rkkt_2 = t_ce77f1;
             let rkkt_3 = t_978413;
-            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
+            let rkkt_4 = m * (r * r) * (q01 * q01 + q11 * q11) + j1;
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
             let rkkt_5 = t_087900;
             let rkkt_6 = t_ce77f1;
             let rkkt_7 = t_087900;
-            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let rkkt_8 = m * (r * r) * (q02 * q02 + q12 * q12) + j2;
             let t_65e529 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
             let t_0b659f = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
             let t_96ba8e = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
-            let t_539a97 = rkkt_1 * t_65e529 + rkkt_0 * t_0b659f + rkkt_2 * t_96ba8e;
+            let t_539a97 = rkkt_0 * t_0b659f + rkkt_1 * t_65e529 + rkkt_2 * t_96ba8e;
             let rkkt_inv_0 = t_0b659f / t_539a97;
             let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_539a97;
             let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_539a97;
@@ -1321,64 +1318,65 @@ pub mod spherical_robot {
             let t_3212e7 = q10 * w1 - q11 * w0;
             let t_ac2b43 = q11 * w2 - q12 * w1;
             let t_9517ba = q12 * w0 - q10 * w2;
-            let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
-            let t_e67b93 = d_dx + m * (r * t_7ac695 - (kd * dx + ki * z_dx))
+            let t_7ac695 = -(w0 * t_ac2b43 + w1 * t_9517ba + w2 * t_3212e7);
+            let t_e67b93 = m * (r * t_7ac695 - (kd * dx + ki * z_dx)) + d_dx
                 - kp * kx * x;
             let t_5bf46d = q01 * w2 - q02 * w1;
             let t_3aaf39 = q02 * w0 - q00 * w2;
             let t_93cf2f = q00 * w1 - q01 * w0;
             let t_ef10b8 = w0 * t_5bf46d + w1 * t_3aaf39 + w2 * t_93cf2f;
-            let t_227368 = d_dy + m * (r * t_ef10b8 - (ki * z_dy + kd * dy))
+            let t_227368 = m * (r * t_ef10b8 - (kd * dy + ki * z_dy)) + d_dy
                 - kp * kx * y;
-            let t_cbbdd2 = d_w2 + j2 * -(ki * z_w2 + kd * w2)
-                + r * (q12 * t_e67b93 - q02 * t_227368)
+            let t_cbbdd2 = r * (q12 * t_e67b93 - q02 * t_227368)
+                + j2 * -(kd * w2 + ki * z_w2) + d_w2
                 - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
-            let t_f47e20 = d_w1 + j1 * -(ki * z_w1 + kd * w1)
-                + r * (q11 * t_e67b93 - q01 * t_227368)
+            let t_f47e20 = r * (q11 * t_e67b93 - q01 * t_227368)
+                + j1 * -(kd * w1 + ki * z_w1) + d_w1
                 - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
-            let t_988aae = d_w0 + r * (q10 * t_e67b93 - q00 * t_227368)
-                + j0 * -(ki * z_w0 + kd * w0) - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
-            let vdot_0 = rkkt_inv_2 * t_cbbdd2 + rkkt_inv_1 * t_f47e20
-                + rkkt_inv_0 * t_988aae;
-            let vdot_1 = rkkt_inv_4 * t_f47e20 + rkkt_inv_3 * t_988aae
+            let t_988aae = r * (q10 * t_e67b93 - q00 * t_227368)
+                + j0 * -(kd * w0 + ki * z_w0) + d_w0
+                - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
+            let vdot_0 = rkkt_inv_0 * t_988aae + rkkt_inv_1 * t_f47e20
+                + rkkt_inv_2 * t_cbbdd2;
+            let vdot_1 = rkkt_inv_3 * t_988aae + rkkt_inv_4 * t_f47e20
                 + rkkt_inv_5 * t_cbbdd2;
-            let vdot_2 = rkkt_inv_7 * t_f47e20 + rkkt_inv_6 * t_988aae
+            let vdot_2 = rkkt_inv_6 * t_988aae + rkkt_inv_7 * t_f47e20
                 + rkkt_inv_8 * t_cbbdd2;
-            let t_14d191 = z_w1 * t_3aaf39 + z_w2 * t_93cf2f + z_w0 * t_5bf46d;
-            let t_6f3775 = m * r * t_14d191 + kx * y;
-            let t_1a62d6 = -(z_w1 * t_9517ba + z_w0 * t_ac2b43 + z_w2 * t_3212e7);
-            let t_df86a2 = m * r * t_1a62d6 + kx * x;
+            let t_14d191 = z_w0 * t_5bf46d + z_w1 * t_3aaf39 + z_w2 * t_93cf2f;
+            let t_6f3775 = kx * y + m * r * t_14d191;
+            let t_1a62d6 = -(z_w0 * t_ac2b43 + z_w1 * t_9517ba + z_w2 * t_3212e7);
+            let t_df86a2 = kx * x + m * r * t_1a62d6;
             let t_03e678 = r * (q10 * t_df86a2 - q00 * t_6f3775)
                 - 0.5
-                    * (j0 * (w1 * z_w2 - w2 * z_w1) + j1 * -(w2 * z_w1 + w1 * z_w2)
+                    * (j0 * (w1 * z_w2 - w2 * z_w1) + j1 * -(w1 * z_w2 + w2 * z_w1)
                         + j2 * (w1 * z_w2 + w2 * z_w1));
             let t_fbc11c = r * (q12 * t_df86a2 - q02 * t_6f3775)
                 - 0.5
-                    * (j0 * -(w1 * z_w0 + w0 * z_w1) + j1 * (w0 * z_w1 + w1 * z_w0)
+                    * (j0 * -(w0 * z_w1 + w1 * z_w0) + j1 * (w0 * z_w1 + w1 * z_w0)
                         + j2 * (w0 * z_w1 - w1 * z_w0));
-            let t_738446 = w2 * z_w0 + w0 * z_w2;
+            let t_738446 = w0 * z_w2 + w2 * z_w0;
             let t_95741a = r * (q11 * t_df86a2 - q01 * t_6f3775)
-                - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446);
-            let zdot_0 = rkkt_inv_0 * t_03e678 + rkkt_inv_2 * t_fbc11c
-                + rkkt_inv_1 * t_95741a;
-            let zdot_1 = rkkt_inv_5 * t_fbc11c + rkkt_inv_4 * t_95741a
-                + rkkt_inv_3 * t_03e678;
-            let zdot_2 = rkkt_inv_8 * t_fbc11c + rkkt_inv_6 * t_03e678
-                + rkkt_inv_7 * t_95741a;
+                - 0.5 * (j1 * (w2 * z_w0 - w0 * z_w2) + j0 * t_738446 + j2 * -t_738446);
+            let zdot_0 = rkkt_inv_0 * t_03e678 + rkkt_inv_1 * t_95741a
+                + rkkt_inv_2 * t_fbc11c;
+            let zdot_1 = rkkt_inv_3 * t_03e678 + rkkt_inv_4 * t_95741a
+                + rkkt_inv_5 * t_fbc11c;
+            let zdot_2 = rkkt_inv_6 * t_03e678 + rkkt_inv_7 * t_95741a
+                + rkkt_inv_8 * t_fbc11c;
 
             let v_dot = SVector::from([
                 vdot_0,
                 vdot_1,
                 vdot_2,
-                r * (q12 * vdot_2 + q11 * vdot_1 + q10 * vdot_0 - t_7ac695),
-                r * -(t_ef10b8 + q00 * vdot_0 + q02 * vdot_2 + q01 * vdot_1),
+                r * (q10 * vdot_0 + q11 * vdot_1 + q12 * vdot_2 - t_7ac695),
+                r * -(q00 * vdot_0 + q01 * vdot_1 + q02 * vdot_2 + t_ef10b8),
             ]);
             let z_dot = SVector::from([
                 zdot_0,
                 zdot_1,
                 zdot_2,
-                r * (q12 * zdot_2 + q11 * zdot_1 + q10 * zdot_0 - t_1a62d6),
-                r * -(q02 * zdot_2 + q01 * zdot_1 + q00 * zdot_0 + t_14d191),
+                r * (q10 * zdot_0 + q11 * zdot_1 + q12 * zdot_2 - t_1a62d6),
+                r * -(q00 * zdot_0 + q01 * zdot_1 + q02 * zdot_2 + t_14d191),
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -1401,8 +1399,8 @@ pub mod spherical_robot {
             let m = self.m;
 
             let kinetic = 0.5
-                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
-                    + j2 * (w2 * w2));
+                * (j0 * (w0 * w0) + j1 * (w1 * w1) + j2 * (w2 * w2)
+                    + m * (dx * dx + dy * dy));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -1462,23 +1460,23 @@ pub mod spherical_robot {
             // `P_{D*} dV`: the `projected_gradient` block.
             let (_, p_dstar_d_v) = self.projected_gradient(q)?;
 
-            let w = 0.5
-                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
-                    + j2 * (w2 * w2))
-                + w_sigma
-                    * (p_dstar_d_v[3] * z_dx + p_dstar_d_v[1] * z_w1
-                        + p_dstar_d_v[0] * z_w0 + p_dstar_d_v[2] * z_w2
-                        + p_dstar_d_v[4] * z_dy)
-                + 0.5 * w_gamma
-                    * (m * (z_dx * z_dx + z_dy * z_dy) + j2 * (z_w2 * z_w2)
-                        + j0 * (z_w0 * z_w0) + j1 * (z_w1 * z_w1))
+            let w = 0.5 * kp * kx * (x * x + y * y)
                 + w_beta
-                    * (j2 * w2 * z_w2 + j0 * w0 * z_w0 + m * (dy * z_dy + dx * z_dx)
-                        + j1 * w1 * z_w1)
+                    * (j0 * w0 * z_w0 + j1 * w1 * z_w1 + j2 * w2 * z_w2
+                        + m * (dx * z_dx + dy * z_dy))
+                + 0.5
+                    * (j0 * (w0 * w0) + j1 * (w1 * w1) + j2 * (w2 * w2)
+                        + m * (dx * dx + dy * dy))
                 + w_alpha
-                    * (p_dstar_d_v[3] * dx + p_dstar_d_v[2] * w2 + p_dstar_d_v[0] * w0
-                        + p_dstar_d_v[1] * w1 + p_dstar_d_v[4] * dy)
-                + 0.5 * kp * kx * (x * x + y * y);
+                    * (p_dstar_d_v[0] * w0 + p_dstar_d_v[1] * w1 + p_dstar_d_v[2] * w2
+                        + p_dstar_d_v[3] * dx + p_dstar_d_v[4] * dy)
+                + 0.5 * w_gamma
+                    * (j0 * (z_w0 * z_w0) + j1 * (z_w1 * z_w1) + j2 * (z_w2 * z_w2)
+                        + m * (z_dx * z_dx + z_dy * z_dy))
+                + w_sigma
+                    * (p_dstar_d_v[0] * z_w0 + p_dstar_d_v[1] * z_w1
+                        + p_dstar_d_v[2] * z_w2 + p_dstar_d_v[3] * z_dx
+                        + p_dstar_d_v[4] * z_dy);
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -1560,47 +1558,48 @@ pub mod spherical_robot {
                     r * (grad[5] * t_3212e7 - grad[6] * t_93cf2f),
                     kx * dx,
                     kx * dy,
-                    r * (grad[2] * t_3212e7 + grad[0] * t_ac2b43 + grad[1] * t_9517ba),
-                    r * -(grad[1] * t_3aaf39 + grad[2] * t_93cf2f + grad[0] * t_5bf46d),
+                    r * (grad[0] * t_ac2b43 + grad[1] * t_9517ba + grad[2] * t_3212e7),
+                    r * -(grad[0] * t_5bf46d + grad[1] * t_3aaf39 + grad[2] * t_93cf2f),
                 ],
                 "KKT",
             )?;
 
-            let w_dot = j0
-                * (tangent[0] * (w_sigma * z_w0 + w0 * w_alpha)
-                    + z_dot[0] * (w0 * w_beta + grad[0] * w_sigma + w_gamma * z_w0)
-                    + v_dot[0] * (w0 + grad[0] * w_alpha + w_beta * z_w0))
+            let w_dot = kp * kx * (x * dx + y * dy)
+                + j0
+                    * (v_dot[0] * (w0 + w_beta * z_w0 + grad[0] * w_alpha)
+                        + tangent[0] * (w0 * w_alpha + w_sigma * z_w0)
+                        + z_dot[0] * (w0 * w_beta + w_gamma * z_w0 + grad[0] * w_sigma))
+                + j1
+                    * (v_dot[1] * (w1 + w_beta * z_w1 + grad[1] * w_alpha)
+                        + tangent[1] * (w1 * w_alpha + w_sigma * z_w1)
+                        + z_dot[1] * (w1 * w_beta + w_gamma * z_w1 + grad[1] * w_sigma))
+                + j2
+                    * (v_dot[2] * (w2 + w_beta * z_w2 + grad[2] * w_alpha)
+                        + tangent[2] * (w2 * w_alpha + w_sigma * z_w2)
+                        + z_dot[2] * (w2 * w_beta + w_gamma * z_w2 + grad[2] * w_sigma))
                 + m
                     * (v_dot[3] * (dx + w_beta * z_dx + grad[3] * w_alpha)
                         + tangent[3] * (dx * w_alpha + w_sigma * z_dx)
-                        + z_dot[4] * (dy * w_beta + grad[4] * w_sigma + w_gamma * z_dy)
+                        + z_dot[3] * (dx * w_beta + w_gamma * z_dx + grad[3] * w_sigma)
+                        + v_dot[4] * (dy + w_beta * z_dy + grad[4] * w_alpha)
                         + tangent[4] * (dy * w_alpha + w_sigma * z_dy)
-                        + z_dot[3] * (grad[3] * w_sigma + dx * w_beta + w_gamma * z_dx)
-                        + v_dot[4] * (dy + w_beta * z_dy + grad[4] * w_alpha))
-                + kp * kx * (x * dx + y * dy)
-                + j1
-                    * (tangent[1] * (w_sigma * z_w1 + w1 * w_alpha)
-                        + v_dot[1] * (w1 + grad[1] * w_alpha + w_beta * z_w1)
-                        + z_dot[1] * (w_gamma * z_w1 + grad[1] * w_sigma + w1 * w_beta))
-                + j2
-                    * (z_dot[2] * (grad[2] * w_sigma + w2 * w_beta + w_gamma * z_w2)
-                        + v_dot[2] * (w2 + w_beta * z_w2 + grad[2] * w_alpha)
-                        + tangent[2] * (w_sigma * z_w2 + w2 * w_alpha));
-            let w = 0.5
-                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
-                    + j2 * (w2 * w2))
-                + 0.5 * w_gamma
-                    * (m * (z_dx * z_dx + z_dy * z_dy) + j2 * (z_w2 * z_w2)
-                        + j0 * (z_w0 * z_w0) + j1 * (z_w1 * z_w1))
+                        + z_dot[4] * (dy * w_beta + w_gamma * z_dy + grad[4] * w_sigma));
+            let w = 0.5 * kp * kx * (x * x + y * y)
                 + w_beta
-                    * (j2 * w2 * z_w2 + j0 * w0 * z_w0 + m * (dy * z_dy + dx * z_dx)
-                        + j1 * w1 * z_w1) + 0.5 * kp * kx * (x * x + y * y)
+                    * (j0 * w0 * z_w0 + j1 * w1 * z_w1 + j2 * w2 * z_w2
+                        + m * (dx * z_dx + dy * z_dy))
+                + 0.5
+                    * (j0 * (w0 * w0) + j1 * (w1 * w1) + j2 * (w2 * w2)
+                        + m * (dx * dx + dy * dy))
                 + w_alpha
-                    * (grad[1] * j1 * w1 + grad[0] * j0 * w0 + grad[2] * j2 * w2
+                    * (grad[0] * j0 * w0 + grad[1] * j1 * w1 + grad[2] * j2 * w2
                         + m * (grad[3] * dx + grad[4] * dy))
+                + 0.5 * w_gamma
+                    * (j0 * (z_w0 * z_w0) + j1 * (z_w1 * z_w1) + j2 * (z_w2 * z_w2)
+                        + m * (z_dx * z_dx + z_dy * z_dy))
                 + w_sigma
-                    * (grad[2] * j2 * z_w2 + grad[1] * j1 * z_w1
-                        + m * (grad[4] * z_dy + grad[3] * z_dx) + grad[0] * j0 * z_w0);
+                    * (grad[0] * j0 * z_w0 + grad[1] * j1 * z_w1 + grad[2] * j2 * z_w2
+                        + m * (grad[3] * z_dx + grad[4] * z_dy));
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -1653,8 +1652,8 @@ pub mod spherical_robot {
 
             let v_2 = 0.5 * kx * (x * x + y * y);
             let kinetic = 0.5
-                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
-                    + j2 * (w2 * w2));
+                * (j0 * (w0 * w0) + j1 * (w1 * w1) + j2 * (w2 * w2)
+                    + m * (dx * dx + dy * dy));
             let gamma_3 = SVector::from([
                 gamma_2[0],
                 gamma_2[1],
@@ -1663,12 +1662,12 @@ pub mod spherical_robot {
                 gamma_2[4],
             ]);
             let av = SVector::from([
-                dx + r * -(q10 * w0 + q12 * w2 + q11 * w1),
-                dy + r * (q00 * w0 + q01 * w1 + q02 * w2),
+                r * -(q10 * w0 + q11 * w1 + q12 * w2) + dx,
+                r * (q00 * w0 + q01 * w1 + q02 * w2) + dy,
             ]);
             let az = SVector::from([
-                z_dx + r * -(q11 * z_w1 + q10 * z_w0 + q12 * z_w2),
-                z_dy + r * (q02 * z_w2 + q00 * z_w0 + q01 * z_w1),
+                r * -(q10 * z_w0 + q11 * z_w1 + q12 * z_w2) + z_dx,
+                r * (q00 * z_w0 + q01 * z_w1 + q02 * z_w2) + z_dy,
             ]);
             finite(
                 "observe",
@@ -1719,31 +1718,31 @@ pub mod spherical_robot {
 
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_inv = self.projection_factor(q);
-            let t_7ac695 = -(w2 * (q10 * w1 - q11 * w0) + w0 * (q11 * w2 - q12 * w1)
-                + w1 * (q12 * w0 - q10 * w2));
-            let t_947545 = d_dx + gamma_dx + m * r * t_7ac695;
-            let t_ef10b8 = w0 * (q01 * w2 - q02 * w1) + w1 * (q02 * w0 - q00 * w2)
-                + w2 * (q00 * w1 - q01 * w0);
-            let t_fd573a = d_dy + gamma_dy + m * r * t_ef10b8;
-            let t_1945d4 = d_w0 + gamma_w0 + r * (q10 * t_947545 - q00 * t_fd573a)
+            let t_7ac695 = -(w2 * (q10 * w1 - q11 * w0) + w1 * (q12 * w0 - q10 * w2)
+                + w0 * (q11 * w2 - q12 * w1));
+            let t_947545 = m * r * t_7ac695 + d_dx + gamma_dx;
+            let t_ef10b8 = w2 * (q00 * w1 - q01 * w0) + w1 * (q02 * w0 - q00 * w2)
+                + w0 * (q01 * w2 - q02 * w1);
+            let t_fd573a = m * r * t_ef10b8 + d_dy + gamma_dy;
+            let t_1945d4 = r * (q10 * t_947545 - q00 * t_fd573a) + d_w0 + gamma_w0
                 - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
-            let t_444eff = d_w1 + gamma_w1 + r * (q11 * t_947545 - q01 * t_fd573a)
+            let t_444eff = r * (q11 * t_947545 - q01 * t_fd573a) + d_w1 + gamma_w1
                 - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
-            let t_ba69d4 = d_w2 + gamma_w2 + r * (q12 * t_947545 - q02 * t_fd573a)
+            let t_ba69d4 = r * (q12 * t_947545 - q02 * t_fd573a) + d_w2 + gamma_w2
                 - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
             let vdot_0 = rkkt_inv[0] * t_1945d4 + rkkt_inv[1] * t_444eff
                 + rkkt_inv[2] * t_ba69d4;
             let vdot_1 = rkkt_inv[3] * t_1945d4 + rkkt_inv[4] * t_444eff
                 + rkkt_inv[5] * t_ba69d4;
-            let vdot_2 = rkkt_inv[8] * t_ba69d4 + rkkt_inv[6] * t_1945d4
-                + rkkt_inv[7] * t_444eff;
+            let vdot_2 = rkkt_inv[6] * t_1945d4 + rkkt_inv[7] * t_444eff
+                + rkkt_inv[8] * t_ba69d4;
 
             let v_dot = SVector::from([
                 vdot_0,
                 vdot_1,
                 vdot_2,
-                r * (q11 * vdot_1 + q10 * vdot_0 + q12 * vdot_2 - t_7ac695),
-                r * -(t_ef10b8 + q01 * vdot_1 + q02 * vdot_2 + q00 * vdot_0),
+                r * (q10 * vdot_0 + q11 * vdot_1 + q12 * vdot_2 - t_7ac695),
+                r * -(q00 * vdot_0 + q01 * vdot_1 + q02 * vdot_2 + t_ef10b8),
             ]);
             finite("plant", &[v_dot.as_slice()])?;
             Ok(v_dot)
@@ -1799,44 +1798,44 @@ pub mod spherical_robot {
             let t_a090dc = m * r * (q10 * z_dx - q00 * z_dy) + j0 * z_w0;
             let t_9e6610 = m * r * (q12 * z_dx - q02 * z_dy) + j2 * z_w2;
             let t_a5310b = m * r * (q11 * z_dx - q01 * z_dy) + j1 * z_w1;
-            let z_projected_0 = rkkt_inv[0] * t_a090dc + rkkt_inv[2] * t_9e6610
-                + rkkt_inv[1] * t_a5310b;
-            let z_projected_1 = rkkt_inv[3] * t_a090dc + rkkt_inv[5] * t_9e6610
-                + rkkt_inv[4] * t_a5310b;
+            let z_projected_0 = rkkt_inv[0] * t_a090dc + rkkt_inv[1] * t_a5310b
+                + rkkt_inv[2] * t_9e6610;
+            let z_projected_1 = rkkt_inv[3] * t_a090dc + rkkt_inv[4] * t_a5310b
+                + rkkt_inv[5] * t_9e6610;
             let z_projected_2 = rkkt_inv[6] * t_a090dc + rkkt_inv[7] * t_a5310b
                 + rkkt_inv[8] * t_9e6610;
             let z_p_0 = z_projected_0;
             let z_p_1 = z_projected_1;
             let z_p_2 = z_projected_2;
             let z_p_3 = r
-                * (q11 * z_projected_1 + q12 * z_projected_2 + q10 * z_projected_0);
+                * (q10 * z_projected_0 + q11 * z_projected_1 + q12 * z_projected_2);
             let z_p_4 = r
-                * -(q01 * z_projected_1 + q02 * z_projected_2 + q00 * z_projected_0);
+                * -(q00 * z_projected_0 + q01 * z_projected_1 + q02 * z_projected_2);
             let t_4c03b5 = q10 * x - q00 * y;
             let t_e5b2ae = q12 * x - q02 * y;
             let t_44a0fb = q11 * x - q01 * y;
             let grad_0 = kx * r
-                * (rkkt_inv[0] * t_4c03b5 + rkkt_inv[2] * t_e5b2ae
-                    + rkkt_inv[1] * t_44a0fb);
+                * (rkkt_inv[0] * t_4c03b5 + rkkt_inv[1] * t_44a0fb
+                    + rkkt_inv[2] * t_e5b2ae);
             let grad_1 = kx * r
-                * (rkkt_inv[3] * t_4c03b5 + rkkt_inv[5] * t_e5b2ae
-                    + rkkt_inv[4] * t_44a0fb);
+                * (rkkt_inv[3] * t_4c03b5 + rkkt_inv[4] * t_44a0fb
+                    + rkkt_inv[5] * t_e5b2ae);
             let grad_2 = kx * r
                 * (rkkt_inv[6] * t_4c03b5 + rkkt_inv[7] * t_44a0fb
                     + rkkt_inv[8] * t_e5b2ae);
-            let t_76569b = z_p_0 * (q01 * w2 - q02 * w1) + z_p_1 * (q02 * w0 - q00 * w2)
-                + z_p_2 * (q00 * w1 - q01 * w0);
+            let t_76569b = z_p_2 * (q00 * w1 - q01 * w0) + z_p_1 * (q02 * w0 - q00 * w2)
+                + z_p_0 * (q01 * w2 - q02 * w1);
             let t_c0245c = kx * y + m * r * t_76569b;
-            let t_57d6dd = -(z_p_0 * (q11 * w2 - q12 * w1)
-                + z_p_1 * (q12 * w0 - q10 * w2) + z_p_2 * (q10 * w1 - q11 * w0));
-            let t_084c7b = m * r * t_57d6dd + kx * x;
+            let t_57d6dd = -(z_p_2 * (q10 * w1 - q11 * w0)
+                + z_p_1 * (q12 * w0 - q10 * w2) + z_p_0 * (q11 * w2 - q12 * w1));
+            let t_084c7b = kx * x + m * r * t_57d6dd;
             let t_6ec9a6 = r * (q10 * t_084c7b - q00 * t_c0245c)
                 - 0.5
-                    * ((z_p_1 * w2 + z_p_2 * w1) * (j2 - j1)
-                        + j0 * (z_p_2 * w1 - z_p_1 * w2));
+                    * (j0 * (z_p_2 * w1 - z_p_1 * w2)
+                        + (z_p_2 * w1 + z_p_1 * w2) * (j2 - j1));
             let t_acd20d = r * (q11 * t_084c7b - q01 * t_c0245c)
                 - 0.5
-                    * ((j0 - j2) * (z_p_0 * w2 + z_p_2 * w0)
+                    * ((j0 - j2) * (z_p_2 * w0 + z_p_0 * w2)
                         + j1 * (z_p_0 * w2 - z_p_2 * w0));
             let t_974405 = r * (q12 * t_084c7b - q02 * t_c0245c)
                 - 0.5
@@ -1844,32 +1843,30 @@ pub mod spherical_robot {
                         + j2 * (z_p_1 * w0 - z_p_0 * w1));
             let zdot_0 = rkkt_inv[0] * t_6ec9a6 + rkkt_inv[1] * t_acd20d
                 + rkkt_inv[2] * t_974405;
-            let zdot_1 = rkkt_inv[5] * t_974405 + rkkt_inv[3] * t_6ec9a6
-                + rkkt_inv[4] * t_acd20d;
-            let zdot_2 = rkkt_inv[8] * t_974405 + rkkt_inv[7] * t_acd20d
-                + rkkt_inv[6] * t_6ec9a6;
+            let zdot_1 = rkkt_inv[3] * t_6ec9a6 + rkkt_inv[4] * t_acd20d
+                + rkkt_inv[5] * t_974405;
+            let zdot_2 = rkkt_inv[6] * t_6ec9a6 + rkkt_inv[7] * t_acd20d
+                + rkkt_inv[8] * t_974405;
 
             let gamma_2 = SVector::from([
-                -(j0 * (z_p_0 * ki + kd * w0 + grad_0 * kp)),
-                -(j1 * (z_p_1 * ki + kd * w1 + grad_1 * kp)),
-                -(j2 * (kd * w2 + z_p_2 * ki + grad_2 * kp)),
+                -(j0 * (kd * w0 + grad_0 * kp + z_p_0 * ki)),
+                -(j1 * (kd * w1 + grad_1 * kp + z_p_1 * ki)),
+                -(j2 * (kd * w2 + grad_2 * kp + z_p_2 * ki)),
                 -(m
-                    * (kp * r * (q11 * grad_1 + q10 * grad_0 + q12 * grad_2) + z_p_3 * ki
-                        + kd * dx)),
+                    * (kp * r * (q10 * grad_0 + q11 * grad_1 + q12 * grad_2) + kd * dx
+                        + z_p_3 * ki)),
                 -(m
-                    * (kd * dy + z_p_4 * ki
-                        + kp * r * -(q00 * grad_0 + q01 * grad_1 + q02 * grad_2))),
+                    * (kp * r * -(q00 * grad_0 + q01 * grad_1 + q02 * grad_2) + kd * dy
+                        + z_p_4 * ki)),
             ]);
             let z_next = SVector::from([
-                z_p_0 + zdot_0 * period,
-                z_p_1 + zdot_1 * period,
-                z_p_2 + zdot_2 * period,
-                z_p_3
-                    + r * period
-                        * (q12 * zdot_2 + q11 * zdot_1 + q10 * zdot_0 - t_57d6dd),
-                z_p_4
-                    + r * period
-                        * -(t_76569b + q00 * zdot_0 + q02 * zdot_2 + q01 * zdot_1),
+                zdot_0 * period + z_p_0,
+                zdot_1 * period + z_p_1,
+                zdot_2 * period + z_p_2,
+                r * period * (q10 * zdot_0 + q11 * zdot_1 + q12 * zdot_2 - t_57d6dd)
+                    + z_p_3,
+                r * period * -(q00 * zdot_0 + q01 * zdot_1 + q02 * zdot_2 + t_76569b)
+                    + z_p_4,
             ]);
             finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
             Ok((gamma_2, z_next))

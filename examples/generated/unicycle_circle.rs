@@ -254,7 +254,7 @@ pub mod unicycle_circle {
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
             let t_325242 = s_theta * (x - radius * c_1dfd12)
                 - c_theta * (y - radius * s_8a265d);
-            let t_518bbe = x - (s_theta * t_325242 + radius * c_1dfd12);
+            let t_518bbe = x - (radius * c_1dfd12 + s_theta * t_325242);
             let t_2ea7cb = y + c_theta * t_325242 - radius * s_8a265d;
             let s_ac1f5e = (theta - (1.5707963267948966 + rate * time)).sin();
             let p_d_grad_v = SVector::from([
@@ -362,19 +362,19 @@ pub mod unicycle_circle {
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
             let t_325242 = s_theta * (x - radius * c_1dfd12)
                 - c_theta * (y - radius * s_8a265d);
-            let t_1f8fbe = radius * (rate * rate) * s_8a265d
-                + kd * (dy - radius * rate * c_1dfd12);
+            let t_1f8fbe = kd * (dy - radius * rate * c_1dfd12)
+                + radius * (rate * rate) * s_8a265d;
             let t_b27bd8 = kd * (dx + radius * rate * s_8a265d);
             let t_9fb8f5 = radius * (rate * rate) * c_1dfd12;
             let t_1b3837 = s_theta * -(t_b27bd8 + t_9fb8f5) - c_theta * -t_1f8fbe;
             let s_ac1f5e = (theta - (1.5707963267948966 + rate * time)).sin();
             SVector::from([
                 m * -(s_theta * t_1b3837 + t_b27bd8 + t_9fb8f5)
-                    - (kp * (x - (s_theta * t_325242 + radius * c_1dfd12))
+                    - (kp * (x - (radius * c_1dfd12 + s_theta * t_325242))
                         + ki * m * z_dx),
                 m * (c_theta * t_1b3837 - t_1f8fbe)
-                    - (ki * m * z_dy
-                        + kp * (y + c_theta * t_325242 - radius * s_8a265d)),
+                    - (kp * (y + c_theta * t_325242 - radius * s_8a265d)
+                        + ki * m * z_dy),
                 -(kd * j * (dtheta - rate) + (ki * j * z_dtheta + kp * s_ac1f5e)),
             ])
         }
@@ -408,11 +408,11 @@ pub mod unicycle_circle {
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
             let t_190cde = (s_theta * (x - radius * c_1dfd12)
                 - c_theta * (y - radius * s_8a265d)) * inv_m
-                + dtheta * (z_dy * s_theta + z_dx * c_theta);
+                + dtheta * (z_dx * c_theta + z_dy * s_theta);
             let s_ac1f5e = (theta - (1.5707963267948966 + rate * time)).sin();
             SVector::from([
                 (x - radius * c_1dfd12) * inv_m - s_theta * t_190cde,
-                c_theta * t_190cde + (y - radius * s_8a265d) * inv_m,
+                (y - radius * s_8a265d) * inv_m + c_theta * t_190cde,
                 s_ac1f5e / j,
             ])
         }
@@ -469,8 +469,8 @@ pub mod unicycle_circle {
                 - (kd * (dx + radius * rate * s_8a265d) + ki * z_dx
                     + radius * (rate * rate) * c_1dfd12);
             let vdot_g_1 = (d_dy - kp * (y - radius * s_8a265d)) * inv_m
-                - (radius * (rate * rate) * s_8a265d + ki * z_dy
-                    + kd * (dy - radius * rate * c_1dfd12));
+                - (kd * (dy - radius * rate * c_1dfd12) + ki * z_dy
+                    + radius * (rate * rate) * s_8a265d);
             let s_ac1f5e = (theta - (1.5707963267948966 + rate * time)).sin();
             let vdot_g_2 = (d_dtheta - kp * s_ac1f5e) * inv_j
                 - (kd * (dtheta - rate) + ki * z_dtheta);
@@ -478,10 +478,10 @@ pub mod unicycle_circle {
             let zdot_g_1 = (y - radius * s_8a265d) * inv_m;
             let zdot_g_2 = s_ac1f5e * inv_j;
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_2274db = vdot_g_0 * s_theta + dtheta * (dx * c_theta + dy * s_theta)
+            let t_2274db = dtheta * (dx * c_theta + dy * s_theta) + vdot_g_0 * s_theta
                 - vdot_g_1 * c_theta;
-            let t_48157d = zdot_g_0 * s_theta
-                + dtheta * (z_dy * s_theta + z_dx * c_theta) - zdot_g_1 * c_theta;
+            let t_48157d = dtheta * (z_dx * c_theta + z_dy * s_theta)
+                + zdot_g_0 * s_theta - zdot_g_1 * c_theta;
             let v_dot = SVector::from([
                 vdot_g_0 - s_theta * t_2274db,
                 vdot_g_1 + c_theta * t_2274db,
@@ -507,7 +507,7 @@ pub mod unicycle_circle {
             let m = self.m;
             let j = self.j;
 
-            let kinetic = 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta));
+            let kinetic = 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -574,22 +574,21 @@ pub mod unicycle_circle {
             let t_6ef203 = dy - radius * rate * c_1dfd12;
             let t_9cc746 = dx + radius * rate * s_8a265d;
             let t_f23349 = dtheta - rate;
-            w_sigma
-                * (p_dstar_d_v[2] * z_dtheta + p_dstar_d_v[1] * z_dy
-                    + p_dstar_d_v[0] * z_dx)
-                + kp
-                    * (1.0 + 0.5 * (t_134469 * t_134469 + t_857ca4 * t_857ca4)
-                        - c_3944cf)
+            w_beta * (m * (z_dx * t_9cc746 + z_dy * t_6ef203) + j * z_dtheta * t_f23349)
+                + 0.5 * w_gamma
+                    * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta))
+                + w_sigma
+                    * (p_dstar_d_v[0] * z_dx + p_dstar_d_v[1] * z_dy
+                        + p_dstar_d_v[2] * z_dtheta)
                 + 0.5
                     * (m * (t_6ef203 * t_6ef203 + t_9cc746 * t_9cc746)
                         + j * (t_f23349 * t_f23349))
+                + kp
+                    * (1.0 + 0.5 * (t_134469 * t_134469 + t_857ca4 * t_857ca4)
+                        - c_3944cf)
                 + w_alpha
-                    * (p_dstar_d_v[0] * t_9cc746 + p_dstar_d_v[2] * t_f23349
-                        + p_dstar_d_v[1] * t_6ef203)
-                + w_beta
-                    * (j * z_dtheta * t_f23349 + m * (z_dx * t_9cc746 + z_dy * t_6ef203))
-                + 0.5 * w_gamma
-                    * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta))
+                    * (p_dstar_d_v[0] * t_9cc746 + p_dstar_d_v[1] * t_6ef203
+                        + p_dstar_d_v[2] * t_f23349)
         }
 
         /// The exact time derivative `dW/dt` of the Lyapunov function along the closed loop (eq. `wdot`), with `W` itself.
@@ -642,72 +641,71 @@ pub mod unicycle_circle {
             let t_9cc746 = dx + t_dc4f38;
             let t_6ef203 = dy - t_879cad;
             let t_ed8870 = c_1dfd12 * c_theta + s_8a265d * s_theta;
-            let t_518bbe = x - (s_theta * t_325242 + radius * c_1dfd12);
+            let t_518bbe = x - (radius * c_1dfd12 + s_theta * t_325242);
             let t_d481e3 = inv_m - s_theta * s_theta * inv_m;
             let t_badb5c = c_theta * t_857ca4 + s_theta * t_134469;
             let t_41aa18 = -(c_theta * t_325242 + s_theta * t_badb5c);
             let t_61dfff = c_theta * t_badb5c - s_theta * t_325242;
             let t_b1c123 = inv_m - c_theta * c_theta * inv_m;
-            let w_dot = v_dot[1]
-                * (m * (dy + w_beta * z_dy - t_879cad) + w_alpha * t_2ea7cb)
-                + z_dot[2]
-                    * (j * (w_beta * t_f23349 + w_gamma * z_dtheta) + w_sigma * s_ac1f5e)
-                + m * radius * (rate * rate)
-                    * (0.5 * (2.0 * c_1dfd12 * t_9cc746 + 2.0 * s_8a265d * t_6ef203)
-                        + w_beta * (z_dy * s_8a265d + z_dx * c_1dfd12))
-                + w_alpha
-                    * (radius
-                        * (rate
-                            * (t_9cc746 * (s_8a265d - s_theta * t_ed8870)
-                                + t_6ef203 * (c_theta * t_ed8870 - c_1dfd12))
-                            + rate * rate * (s_8a265d * t_2ea7cb + c_1dfd12 * t_518bbe))
-                        - rate * c_3944cf * t_f23349)
+            let w_dot = dx
+                * (w_sigma * (m * z_dx * t_d481e3 + z_dy * s_theta * c_theta)
+                    + w_alpha * (m * t_9cc746 * t_d481e3 + s_theta * c_theta * t_6ef203)
+                    + kp * t_857ca4)
+                + v_dot[0] * (m * (dx + w_beta * z_dx + t_dc4f38) + w_alpha * t_518bbe)
+                + dy
+                    * (w_sigma * (z_dx * s_theta * c_theta + m * z_dy * t_b1c123)
+                        + w_alpha
+                            * (m * t_b1c123 * t_6ef203 + s_theta * c_theta * t_9cc746)
+                        + kp * t_134469)
+                + v_dot[1] * (m * (dy + w_beta * z_dy - t_879cad) + w_alpha * t_2ea7cb)
+                + dtheta
+                    * (w_sigma
+                        * (z_dx * t_41aa18 + z_dy * t_61dfff + z_dtheta * c_3944cf)
+                        + kp * s_ac1f5e
+                        + w_alpha
+                            * (c_3944cf * t_f23349 + t_9cc746 * t_41aa18
+                                + t_61dfff * t_6ef203))
                 + v_dot[2]
                     * (j * (dtheta + w_beta * z_dtheta - rate) + w_alpha * s_ac1f5e)
                 + rate
-                    * (kp
-                        * (0.5 * radius
-                            * (2.0 * s_8a265d * t_857ca4 - 2.0 * c_1dfd12 * t_134469)
-                            - s_ac1f5e)
-                        + w_sigma
-                            * (radius
-                                * (z_dx * (s_8a265d - s_theta * t_ed8870)
-                                    + z_dy * (c_theta * t_ed8870 - c_1dfd12))
-                                - z_dtheta * c_3944cf))
-                + v_dot[0] * (w_alpha * t_518bbe + m * (dx + t_dc4f38 + w_beta * z_dx))
-                + z_dot[1]
-                    * (m * (w_beta * t_6ef203 + w_gamma * z_dy) + w_sigma * t_2ea7cb)
-                + dx
-                    * (w_alpha * (m * t_9cc746 * t_d481e3 + s_theta * c_theta * t_6ef203)
-                        + w_sigma * (z_dy * s_theta * c_theta + m * z_dx * t_d481e3)
-                        + kp * t_857ca4)
-                + z_dot[0]
-                    * (w_sigma * t_518bbe + m * (w_gamma * z_dx + w_beta * t_9cc746))
-                + dtheta
                     * (w_sigma
-                        * (z_dx * t_41aa18 + z_dtheta * c_3944cf + z_dy * t_61dfff)
-                        + kp * s_ac1f5e
-                        + w_alpha
-                            * (t_9cc746 * t_41aa18 + c_3944cf * t_f23349
-                                + t_61dfff * t_6ef203))
-                + dy
-                    * (kp * t_134469
-                        + w_alpha
-                            * (s_theta * c_theta * t_9cc746 + m * t_b1c123 * t_6ef203)
-                        + w_sigma * (m * z_dy * t_b1c123 + z_dx * s_theta * c_theta));
-            let w = w_sigma * (z_dx * t_518bbe + z_dy * t_2ea7cb + z_dtheta * s_ac1f5e)
+                        * (radius
+                            * (z_dx * (s_8a265d - s_theta * t_ed8870)
+                                + z_dy * (c_theta * t_ed8870 - c_1dfd12))
+                            - z_dtheta * c_3944cf)
+                        + kp
+                            * (0.5 * radius
+                                * (2.0 * s_8a265d * t_857ca4 - 2.0 * c_1dfd12 * t_134469)
+                                - s_ac1f5e))
+                + m * radius * (rate * rate)
+                    * (w_beta * (z_dx * c_1dfd12 + z_dy * s_8a265d)
+                        + 0.5 * (2.0 * c_1dfd12 * t_9cc746 + 2.0 * s_8a265d * t_6ef203))
+                + z_dot[0]
+                    * (m * (w_gamma * z_dx + w_beta * t_9cc746) + w_sigma * t_518bbe)
+                + z_dot[1]
+                    * (m * (w_gamma * z_dy + w_beta * t_6ef203) + w_sigma * t_2ea7cb)
+                + z_dot[2]
+                    * (j * (w_gamma * z_dtheta + w_beta * t_f23349) + w_sigma * s_ac1f5e)
+                + w_alpha
+                    * (radius
+                        * (rate
+                            * (t_6ef203 * (c_theta * t_ed8870 - c_1dfd12)
+                                + t_9cc746 * (s_8a265d - s_theta * t_ed8870))
+                            + rate * rate * (c_1dfd12 * t_518bbe + s_8a265d * t_2ea7cb))
+                        - rate * c_3944cf * t_f23349);
+            let w = w_beta
+                * (m * (z_dx * t_9cc746 + z_dy * t_6ef203) + j * z_dtheta * t_f23349)
+                + 0.5 * w_gamma
+                    * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta))
+                + w_sigma * (z_dx * t_518bbe + z_dy * t_2ea7cb + z_dtheta * s_ac1f5e)
+                + 0.5
+                    * (m * (t_9cc746 * t_9cc746 + t_6ef203 * t_6ef203)
+                        + j * (t_f23349 * t_f23349))
                 + kp
                     * (1.0 + 0.5 * (t_134469 * t_134469 + t_857ca4 * t_857ca4)
                         - c_3944cf)
-                + 0.5
-                    * (m * (t_6ef203 * t_6ef203 + t_9cc746 * t_9cc746)
-                        + j * (t_f23349 * t_f23349))
                 + w_alpha
-                    * (t_9cc746 * t_518bbe + s_ac1f5e * t_f23349 + t_2ea7cb * t_6ef203)
-                + w_beta
-                    * (j * z_dtheta * t_f23349 + m * (z_dx * t_9cc746 + z_dy * t_6ef203))
-                + 0.5 * w_gamma
-                    * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta));
+                    * (t_2ea7cb * t_6ef203 + s_ac1f5e * t_f23349 + t_9cc746 * t_518bbe);
             (w_dot, w)
         }
 
@@ -745,7 +743,7 @@ pub mod unicycle_circle {
             let c_3944cf = (theta - (1.5707963267948966 + rate * time)).cos();
             let (s_theta, c_theta) = theta.sin_cos();
             let v_2 = 1.0 + 0.5 * (t_134469 * t_134469 + t_857ca4 * t_857ca4) - c_3944cf;
-            let kinetic = 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta));
+            let kinetic = 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta));
             let gamma_3 = SVector::from([gamma_2[0], gamma_2[1], gamma_2[2]]);
             let av = SVector::from([dx * s_theta - dy * c_theta]);
             let az = SVector::from([z_dx * s_theta - z_dy * c_theta]);
@@ -778,11 +776,11 @@ pub mod unicycle_circle {
             let inv_m = 1.0 / m;
 
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_f3f299 = (s_theta * (d_dx + gamma_dx) - c_theta * (d_dy + gamma_dy))
-                * inv_m + dtheta * (dx * c_theta + dy * s_theta);
+            let t_f3f299 = dtheta * (dx * c_theta + dy * s_theta)
+                + (s_theta * (d_dx + gamma_dx) - c_theta * (d_dy + gamma_dy)) * inv_m;
             SVector::from([
                 (d_dx + gamma_dx) * inv_m - s_theta * t_f3f299,
-                c_theta * t_f3f299 + (d_dy + gamma_dy) * inv_m,
+                (d_dy + gamma_dy) * inv_m + c_theta * t_f3f299,
                 (d_dtheta + gamma_dtheta) / j,
             ])
         }
@@ -828,27 +826,27 @@ pub mod unicycle_circle {
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
             let t_325242 = s_theta * (x - radius * c_1dfd12)
                 - c_theta * (y - radius * s_8a265d);
-            let t_1f8fbe = radius * (rate * rate) * s_8a265d
-                + kd * (dy - radius * rate * c_1dfd12);
+            let t_1f8fbe = kd * (dy - radius * rate * c_1dfd12)
+                + radius * (rate * rate) * s_8a265d;
             let t_b27bd8 = kd * (dx + radius * rate * s_8a265d);
             let t_9fb8f5 = radius * (rate * rate) * c_1dfd12;
             let t_1b3837 = s_theta * -(t_b27bd8 + t_9fb8f5) - c_theta * -t_1f8fbe;
             let s_ac1f5e = (theta - (1.5707963267948966 + rate * time)).sin();
-            let t_9f146a = t_325242 * inv_m
-                + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
+            let t_9f146a = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
+                + t_325242 * inv_m;
             let gamma_2 = SVector::from([
                 m * -(s_theta * t_1b3837 + t_b27bd8 + t_9fb8f5)
-                    - (kp * (x - (s_theta * t_325242 + radius * c_1dfd12))
+                    - (kp * (x - (radius * c_1dfd12 + s_theta * t_325242))
                         + z_p_0 * ki * m),
                 m * (c_theta * t_1b3837 - t_1f8fbe)
-                    - (z_p_1 * ki * m
-                        + kp * (y + c_theta * t_325242 - radius * s_8a265d)),
-                -(kd * j * (dtheta - rate) + (kp * s_ac1f5e + z_p_2 * ki * j)),
+                    - (kp * (y + c_theta * t_325242 - radius * s_8a265d)
+                        + z_p_1 * ki * m),
+                -(kd * j * (dtheta - rate) + (z_p_2 * ki * j + kp * s_ac1f5e)),
             ]);
             let z_next = SVector::from([
-                z_p_0 + period * ((x - radius * c_1dfd12) * inv_m - s_theta * t_9f146a),
-                z_p_1 + period * (c_theta * t_9f146a + (y - radius * s_8a265d) * inv_m),
-                z_p_2 + period * s_ac1f5e / j,
+                period * ((x - radius * c_1dfd12) * inv_m - s_theta * t_9f146a) + z_p_0,
+                period * ((y - radius * s_8a265d) * inv_m + c_theta * t_9f146a) + z_p_1,
+                period * s_ac1f5e / j + z_p_2,
             ]);
             (gamma_2, z_next)
         }

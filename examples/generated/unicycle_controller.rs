@@ -401,7 +401,7 @@ pub mod unicycle_controller {
             let (s_theta, c_theta) = theta.sin_cos();
             let t_869ca7 = x * s_theta - y * c_theta;
             SVector::from([
-                -(kp * (x - s_theta * t_869ca7) + m * (ki * z_dx + kd * dx)),
+                -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + ki * z_dx)),
                 -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + ki * z_dy)),
                 -(j * (kd * dtheta + ki * z_dtheta) + kp * s_theta),
             ])
@@ -456,17 +456,17 @@ pub mod unicycle_controller {
             let z_p_1 = z_dy + c_theta * t_8f53b9;
             let z_p_2 = z_dtheta;
             let t_869ca7 = x * s_theta - y * c_theta;
-            let t_c52061 = t_869ca7 * inv_m
-                + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
+            let t_c52061 = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
+                + t_869ca7 * inv_m;
             let gamma_2 = SVector::from([
-                -(kp * (x - s_theta * t_869ca7) + m * (z_p_0 * ki + kd * dx)),
-                -(kp * (y + c_theta * t_869ca7) + m * (z_p_1 * ki + kd * dy)),
+                -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + z_p_0 * ki)),
+                -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + z_p_1 * ki)),
                 -(j * (kd * dtheta + z_p_2 * ki) + kp * s_theta),
             ]);
             let z_next = SVector::from([
-                z_p_0 + period * (x * inv_m - s_theta * t_c52061),
-                z_p_1 + period * (c_theta * t_c52061 + y * inv_m),
-                z_p_2 + period * s_theta / j,
+                period * (x * inv_m - s_theta * t_c52061) + z_p_0,
+                period * (y * inv_m + c_theta * t_c52061) + z_p_1,
+                period * s_theta / j + z_p_2,
             ]);
             (gamma_2, z_next)
         }

@@ -283,6 +283,43 @@ impl<'a> Printer<'a> {
         }
     }
 
+    /// The terms of a sum in the order a reader follows: by the names each term reads as printed
+    /// (inputs in the order of the method's parameters, `q` before `v` before `z`, then the
+    /// parameters and gains; then named temporaries in the order they are bound), so `kp` terms
+    /// come before `kd` terms before `ki` terms, and a constant comes first. The program keeps
+    /// its content order (common-subexpression elimination keys on it); ties keep it too, so
+    /// the order is stable under an edit that leaves a term's names alone.
+    fn reading_order(&self, terms: &[Operand]) -> Vec<Operand> {
+        let mut keyed: Vec<(Vec<u32>, Operand)> =
+            terms.iter().map(|o| (self.names_read(o), *o)).collect();
+        keyed.sort_by(|a, b| a.0.cmp(&b.0));
+        keyed.into_iter().map(|(_, o)| o).collect()
+    }
+
+    /// The ranks of the names `o` reads as printed (an input by its index, a bound temporary
+    /// after all inputs by its schedule index), ascending, the first [`READING_KEY`] of them.
+    fn names_read(&self, o: &Operand) -> Vec<u32> {
+        let mut ranks = Vec::new();
+        let mut stack = vec![*o];
+        while let Some(o) = stack.pop() {
+            match o {
+                Operand::Const(_) => {}
+                Operand::Input(k) => match &self.inputs[k] {
+                    InputRef::Computed(j) => stack.push(self.prog.outputs[*j]),
+                    _ => ranks.push(k as u32),
+                },
+                Operand::Temp(i) if self.bound[i].is_some() => {
+                    ranks.push((self.inputs.len() + i) as u32)
+                }
+                Operand::Temp(i) => stack.extend(self.prog.temps[i].op.operands().iter()),
+            }
+        }
+        ranks.sort_unstable();
+        ranks.dedup();
+        ranks.truncate(READING_KEY);
+        ranks
+    }
+
     /// An operand printed with at least binding strength `min` (parenthesised otherwise).
     fn at(&self, o: &Operand, min: Prec) -> Expr {
         let (e, p) = self.operand_expr(o);
@@ -308,6 +345,7 @@ impl<'a> Printer<'a> {
         use tree::{Bin, binary, call};
         match &self.prog.temps[i].op {
             Op::Add(v) => {
+                let v = self.reading_order(v);
                 let first = self.at(&v[0], Prec::Sum);
                 let e = v[1..].iter().fold(first, |acc, o| {
                     binary(acc, Bin::Add, self.at(o, Prec::Prod))
@@ -369,6 +407,10 @@ impl<'a> Printer<'a> {
         }
     }
 }
+
+/// How many of a term's names order it among the terms of a sum (enough to separate the terms
+/// of the sums the models print; more only costs time).
+const READING_KEY: usize = 6;
 
 /// The temps that need a `let`: atoms worth a name (`sin`, `sqrt`, `powf`), bases of powers
 /// (printed as products of their name) and temps used more than once.
