@@ -530,14 +530,10 @@ pub mod diff_drive_controller {
             let t_8f53b9 = z_dx * s_theta - z_dy * c_theta;
             let z_p_0 = z_dx - s_theta * t_8f53b9;
             let z_p_1 = z_dy + c_theta * t_8f53b9;
-            let z_p_2 = z_dtheta;
             let t_869ca7 = x * s_theta - y * c_theta;
-            let t_bd1540 = -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + z_p_0 * ki));
-            let gamma_0 = t_bd1540;
-            let t_73be5e = -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + z_p_1 * ki));
-            let gamma_1 = t_73be5e;
-            let t_0c334c = -(j * (kd * dtheta + z_p_2 * ki) + kp * s_theta);
-            let gamma_2 = t_0c334c;
+            let gamma_0 = -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + z_p_0 * ki));
+            let gamma_1 = -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + z_p_1 * ki));
+            let gamma_2 = -(j * (kd * dtheta + z_dtheta * ki) + kp * s_theta);
             let t_e08c14 = 2.0 * s_theta * c_theta / (r * r);
 
             // The actuation KKT matrix, LU-factorised (singular: `ControlError::Singular`).
@@ -558,7 +554,7 @@ pub mod diff_drive_controller {
 
             let t_c52061 = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
                 + t_869ca7 * inv_m;
-            let gamma_3 = SVector::from([t_bd1540, t_73be5e, t_0c334c]);
+            let gamma_3 = SVector::from([gamma_0, gamma_1, gamma_2]);
             let u_2 = SVector::from([
                 (actuation_y[2] * b + actuation_y[0] * c_theta
                     + actuation_y[1] * s_theta) * inv_r,
@@ -568,7 +564,7 @@ pub mod diff_drive_controller {
             let z_next = SVector::from([
                 period * (x * inv_m - s_theta * t_c52061) + z_p_0,
                 period * (y * inv_m + c_theta * t_c52061) + z_p_1,
-                period * s_theta / j + z_p_2,
+                period * s_theta / j + z_dtheta,
             ]);
             finite(
                 "controller_step",

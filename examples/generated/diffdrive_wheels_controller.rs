@@ -630,7 +630,6 @@ pub mod diff_drive_wheels_controller {
             let z_projected_1 = basis_inv[1] * z_dtheta * t_6b8904;
             let z_p_0 = z_projected_0 * c_theta;
             let z_p_1 = z_projected_0 * s_theta;
-            let z_p_2 = z_projected_1;
             let grad_0 = basis_inv[0] * (x * c_theta + y * s_theta);
             let grad_1 = basis_inv[1] * s_theta;
             let t_34bcb1 = z_p_0 * c_theta + z_p_1 * s_theta;
@@ -642,33 +641,32 @@ pub mod diff_drive_wheels_controller {
                 * (c_theta
                     * (x + m * dtheta * s_theta * t_34bcb1
                         - 0.5 * iw
-                            * (z_p_2 * (dy * t_23ddad - 4.0 * dx * s_theta * c_theta)
+                            * (z_projected_1
+                                * (dy * t_23ddad - 4.0 * dx * s_theta * c_theta)
                                 + dtheta * t_7ffad7) / (r * r))
                     + s_theta
                         * (y
                             - (0.5 * iw
-                                * (z_p_2 * (dx * t_23ddad + 4.0 * dy * s_theta * c_theta)
+                                * (z_projected_1
+                                    * (dx * t_23ddad + 4.0 * dy * s_theta * c_theta)
                                     + dtheta * t_c44ec3) / (r * r)
                                 + dtheta * c_theta * t_34bcb1
                                     * (m + iw * (2.0 - t_ac8216) / (r * r)))));
             let zdot_1 = basis_inv[1]
                 * (0.5 * iw * (dx * t_7ffad7 + dy * t_c44ec3) / (r * r) + s_theta);
-            let t_5bf148 = -(kd
+            let gamma_0 = -(kd
                 * (dx * t_411db9 + 2.0 * iw * dy * s_theta * c_theta / (r * r))
                 + grad_0 * kp * c_theta * (m + iw * t_ac8216 / (r * r))
                 + ki
                     * (2.0 * z_p_1 * iw * s_theta * c_theta / (r * r)
                         + z_p_0 * t_411db9));
-            let gamma_0 = t_5bf148;
-            let t_5c1775 = -(kd
+            let gamma_1 = -(kd
                 * (2.0 * iw * dx * s_theta * c_theta / (r * r) + dy * t_ddcd32)
                 + grad_0 * kp * s_theta * (m + 2.0 * iw / (r * r))
                 + ki
                     * (2.0 * z_p_0 * iw * s_theta * c_theta / (r * r)
                         + z_p_1 * t_ddcd32));
-            let gamma_1 = t_5c1775;
-            let t_52564d = -((kd * dtheta + grad_1 * kp + z_p_2 * ki) * t_6b8904);
-            let gamma_2 = t_52564d;
+            let gamma_2 = -((kd * dtheta + grad_1 * kp + z_projected_1 * ki) * t_6b8904);
             let t_e08c14 = 2.0 * s_theta * c_theta / (r * r);
 
             // The actuation KKT matrix, LU-factorised (singular: `ControlError::Singular`).
@@ -687,7 +685,7 @@ pub mod diff_drive_wheels_controller {
                 "actuation KKT",
             )?;
 
-            let gamma_3 = SVector::from([t_5bf148, t_5c1775, t_52564d]);
+            let gamma_3 = SVector::from([gamma_0, gamma_1, gamma_2]);
             let u_2 = SVector::from([
                 (actuation_y[2] * b + actuation_y[0] * c_theta
                     + actuation_y[1] * s_theta) * inv_r,
@@ -697,7 +695,7 @@ pub mod diff_drive_wheels_controller {
             let z_next = SVector::from([
                 period * (zdot_0 * c_theta - dtheta * s_theta * t_34bcb1) + z_p_0,
                 period * (dtheta * c_theta * t_34bcb1 + zdot_0 * s_theta) + z_p_1,
-                zdot_1 * period + z_p_2,
+                zdot_1 * period + z_projected_1,
             ]);
             finite(
                 "controller_step",

@@ -336,9 +336,8 @@ pub mod ntrailer1 {
                 + c_th0
                     * (s_th0 * s_th1 * c_th1 * (m - t_10b0d3)
                         + c_th0 * (2.0 * m + s_th1 * s_th1 * -(m + t_6d10d5)));
-            let basis_1 = j;
             let basis_inv_0 = 1.0 / basis_0;
-            let basis_inv_1 = 1.0 / basis_1;
+            let basis_inv_1 = 1.0 / j;
             SVector::from([basis_inv_0, basis_inv_1])
         }
 
@@ -424,8 +423,7 @@ pub mod ntrailer1 {
             let metric_d1_0 = 2.0 * m;
             let metric_dinv1_0 = 1.0 / metric_d1_0;
             let metric_l1_0 = -(metric_dinv1_0 * d * m * c_th1);
-            let metric_d2_0 = j;
-            let metric_dinv2_0 = 1.0 / metric_d2_0;
+            let metric_dinv2_0 = 1.0 / j;
             let t_6154fb = m * (d * d) + j;
             let metric_d3_0 = t_6154fb
                 - (metric_d0_0 * (metric_l0_0 * metric_l0_0)
@@ -439,10 +437,8 @@ pub mod ntrailer1 {
             let ginv2_0 = -(ginv_fwd2_0 * metric_dinv3_0 * metric_l0_0);
             let ginv2_1 = metric_dinv1_0 - ginv_fwd2_0 * metric_dinv3_0 * metric_l1_0;
             let ginv2_2 = ginv_fwd2_0 * metric_dinv3_0;
-            let ginv3_0 = metric_dinv2_0;
             let ginv4_0 = -(metric_dinv3_0 * metric_l0_0);
             let ginv4_1 = -(metric_dinv3_0 * metric_l1_0);
-            let ginv4_2 = metric_dinv3_0;
             let t_53ac8b = d * m * s_th1;
             let metric_matrix = rows([
                 [2.0 * m, 0.0, 0.0, t_53ac8b],
@@ -552,7 +548,7 @@ pub mod ntrailer1 {
             )?;
             let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<4>(0);
             let c_uy3 = contraction * kinv_y3.fixed_rows::<4>(0);
-            let c_ginv_y3 = contraction * SVector::from([0.0, 0.0, ginv3_0, 0.0]);
+            let c_ginv_y3 = contraction * SVector::from([0.0, 0.0, metric_dinv2_0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
                 [c_ginv_y3[0], c_ginv_y3[1], c_ginv_y3[2], c_ginv_y3[3], 0.0, 0.0],
@@ -578,7 +574,7 @@ pub mod ntrailer1 {
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<4>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<4>(0);
             let c_ginv_y4 = contraction
-                * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2]);
+                * SVector::from([ginv4_0, ginv4_1, 0.0, metric_dinv3_0]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
                 [c_ginv_y4[0], c_ginv_y4[1], c_ginv_y4[2], c_ginv_y4[3], 0.0, 0.0],
@@ -974,9 +970,8 @@ pub mod ntrailer1 {
             let basis_0 = s_th0
                 * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
                 + c_th0 * (s_th0 * s_th1 * c_th1 * (m - t_10b0d3) + c_th0 * t_9866a8);
-            let basis_1 = j;
             let basis_inv_0 = 1.0 / basis_0;
-            let basis_inv_1 = 1.0 / basis_1;
+            let basis_inv_1 = 1.0 / j;
             let t_9d4179 = c_th0 * s_th1 * c_th1 * (m - t_10b0d3) - s_th0 * t_9866a8;
             let t_44d8dd = dx * c_th0 + dy * s_th0;
             let t_003982 = d * z_dth1 * s_th1;
@@ -1484,7 +1479,6 @@ pub mod ntrailer1 {
             let z_projected_1 = basis_inv[1] * j * z_dth0;
             let z_p_0 = z_projected_0 * c_th0;
             let z_p_1 = z_projected_0 * s_th0;
-            let z_p_2 = z_projected_1;
             let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
             let z_p_3 = z_projected_0 * t_84471c * inv_d;
             let grad_0 = basis_inv[0]
@@ -1524,7 +1518,7 @@ pub mod ntrailer1 {
                     * (kd * (2.0 * dy - d * dth1 * c_th1)
                         + grad_0 * kp * (2.0 * s_th0 - c_th1 * t_84471c)
                         + ki * (2.0 * z_p_1 - t_93ee00))),
-                -(j * (kd * dth0 + grad_1 * kp + z_p_2 * ki)),
+                -(j * (kd * dth0 + grad_1 * kp + z_projected_1 * ki)),
                 -(kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)
                     + grad_0 * kp
                         * (d * m * (c_th0 * s_th1 - s_th0 * c_th1)
@@ -1534,7 +1528,7 @@ pub mod ntrailer1 {
             let z_next = SVector::from([
                 period * t_2fec57 + z_p_0,
                 period * t_4533c4 + z_p_1,
-                zdot_1 * period + z_p_2,
+                zdot_1 * period + z_projected_1,
                 period * (c_th1 * t_4533c4 - (dth1 * t_19f6b8 + s_th1 * t_2fec57))
                     * inv_d + z_p_3,
             ]);

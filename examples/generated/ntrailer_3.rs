@@ -743,8 +743,7 @@ pub mod ntrailer3 {
                 - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_dinv2_0 = 1.0 / j;
             let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
                 + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
@@ -802,28 +801,24 @@ pub mod ntrailer3 {
             let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let t_4d0693 = x + edx_dth1_0 * s_th1 + edx_dth2_0 * s_th2
+            let grad_fwd_0 = x + edx_dth1_0 * s_th1 + edx_dth2_0 * s_th2
                 + edx_dth3_0 * s_th3;
-            let grad_fwd_0 = t_4d0693;
-            let t_f46be1 = y + edy_dth1_0 * s_th1 + edy_dth2_0 * s_th2
-                + edy_dth3_0 * s_th3 - rkkt_ldl[0] * t_4d0693;
-            let grad_fwd_1 = t_f46be1;
+            let grad_fwd_1 = y + edy_dth1_0 * s_th1 + edy_dth2_0 * s_th2
+                + edy_dth3_0 * s_th3 - rkkt_ldl[0] * grad_fwd_0;
             let s_th0 = th0.sin();
-            let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_ldl[1] * t_4d0693 + rkkt_ldl[2] * t_f46be1);
+            let grad_fwd_3 = -(rkkt_ldl[1] * grad_fwd_0 + rkkt_ldl[2] * grad_fwd_1);
             let t_b53e81 = grad_fwd_1 * rkkt_ldl[4]
                 - grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
             let grad_0 = grad_fwd_0 * rkkt_ldl[3]
                 - (rkkt_ldl[0] * t_b53e81 + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
-            let grad_1 = t_b53e81;
-            let grad_2 = grad_fwd_2 * rkkt_ldl[5];
-            let t_585138 = edx_dth1_0 * grad_0 + edy_dth1_0 * grad_1;
+            let grad_2 = s_th0 * rkkt_ldl[5];
+            let t_585138 = edx_dth1_0 * grad_0 + edy_dth1_0 * t_b53e81;
             let dp1x_grad_0 = d * s_th1 * t_585138 + grad_0;
-            let dp1y_grad_0 = grad_1 - d * c_th1 * t_585138;
-            let t_c07670 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
+            let dp1y_grad_0 = t_b53e81 - d * c_th1 * t_585138;
+            let t_c07670 = edx_dth2_0 * grad_0 + edy_dth2_0 * t_b53e81;
             let dp2x_grad_0 = d * s_th2 * t_c07670 + dp1x_grad_0;
             let dp2y_grad_0 = dp1y_grad_0 - d * c_th2 * t_c07670;
-            let t_f1a709 = edx_dth3_0 * grad_0 + edy_dth3_0 * grad_1;
+            let t_f1a709 = edx_dth3_0 * grad_0 + edy_dth3_0 * t_b53e81;
             let dp3x_grad_0 = d * s_th3 * t_f1a709 + dp2x_grad_0;
             let dp3y_grad_0 = dp2y_grad_0 - d * c_th3 * t_f1a709;
             let adjp3y_grad_0 = dp3y_grad_0 * m;
@@ -832,7 +827,7 @@ pub mod ntrailer3 {
             let adjp2x_grad_0 = dp2x_grad_0 * m + adjp3x_grad_0;
             let adjp1y_grad_0 = dp1y_grad_0 * m + adjp2y_grad_0;
             let adjp1x_grad_0 = dp1x_grad_0 * m + adjp2x_grad_0;
-            let adjp0y_grad_0 = grad_1 * m + adjp1y_grad_0;
+            let adjp0y_grad_0 = t_b53e81 * m + adjp1y_grad_0;
             let adjp0x_grad_0 = grad_0 * m + adjp1x_grad_0;
             let ggrad2_0 = grad_2 * j;
             let ggrad3_0 = d * (adjp1x_grad_0 * s_th1 - adjp1y_grad_0 * c_th1)
@@ -844,7 +839,7 @@ pub mod ntrailer3 {
 
             let p_d_grad_v = SVector::from([
                 grad_0,
-                grad_1,
+                t_b53e81,
                 grad_2,
                 t_585138,
                 t_c07670,
@@ -904,8 +899,7 @@ pub mod ntrailer3 {
             let metric_l1_0 = -(3.0 * metric_dinv1_0 * d * m * c_th1);
             let metric_l1_1 = -(2.0 * metric_dinv1_0 * d * m * c_th2);
             let metric_l1_2 = -(metric_dinv1_0 * d * m * c_th3);
-            let metric_d2_0 = j;
-            let metric_dinv2_0 = 1.0 / metric_d2_0;
+            let metric_dinv2_0 = 1.0 / j;
             let t_7dea4c = 3.0 * m * (d * d) + j;
             let metric_d3_0 = t_7dea4c
                 - (metric_d0_0 * (metric_l0_0 * metric_l0_0)
@@ -956,8 +950,6 @@ pub mod ntrailer3 {
                     + ginv_fwd_2 * metric_dinv5_0 * metric_l0_2);
             let ginv_1 = -(metric_l1_0 * t_36a4f7 + metric_l1_1 * t_443e06
                 + ginv_fwd_2 * metric_dinv5_0 * metric_l1_2);
-            let ginv_2 = t_36a4f7;
-            let ginv_3 = t_443e06;
             let ginv_4 = ginv_fwd_2 * metric_dinv5_0;
             let ginv_fwd2_0 = -metric_l1_0;
             let ginv_fwd2_1 = metric_l1_0 * metric_l3_0 - metric_l1_1;
@@ -973,10 +965,7 @@ pub mod ntrailer3 {
             let ginv2_1 = metric_dinv1_0
                 - (metric_l1_0 * t_24c1e8 + metric_l1_1 * t_b117b5
                     + ginv_fwd2_2 * metric_dinv5_0 * metric_l1_2);
-            let ginv2_2 = t_24c1e8;
-            let ginv2_3 = t_b117b5;
             let ginv2_4 = ginv_fwd2_2 * metric_dinv5_0;
-            let ginv3_0 = metric_dinv2_0;
             let ginv_fwd4_0 = -metric_l3_0;
             let ginv_fwd4_1 = metric_l3_0 * metric_l4_0 - metric_l3_1;
             let t_a5f5c3 = ginv_fwd4_0 * metric_dinv4_0
@@ -987,8 +976,6 @@ pub mod ntrailer3 {
                 + ginv_fwd4_1 * metric_dinv5_0 * metric_l0_2);
             let ginv4_1 = -(metric_l1_0 * t_9edd1b + metric_l1_1 * t_a5f5c3
                 + ginv_fwd4_1 * metric_dinv5_0 * metric_l1_2);
-            let ginv4_2 = t_9edd1b;
-            let ginv4_3 = t_a5f5c3;
             let ginv4_4 = ginv_fwd4_1 * metric_dinv5_0;
             let ginv_fwd5_0 = -metric_l4_0;
             let t_79a87a = -(metric_l3_0
@@ -1002,7 +989,6 @@ pub mod ntrailer3 {
                 + metric_l1_1
                     * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0)
                 + ginv_fwd5_0 * metric_dinv5_0 * metric_l1_2);
-            let ginv5_2 = t_79a87a;
             let ginv5_3 = metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0;
             let ginv5_4 = ginv_fwd5_0 * metric_dinv5_0;
             let ginv6_0 = metric_dinv5_0
@@ -1015,7 +1001,6 @@ pub mod ntrailer3 {
                         + metric_l1_2));
             let ginv6_2 = metric_dinv5_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1);
             let ginv6_3 = -(metric_dinv5_0 * metric_l4_0);
-            let ginv6_4 = metric_dinv5_0;
             let t_008ae4 = 3.0 * d * m * s_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
             let t_f4bf88 = d * m * s_th3;
@@ -1219,7 +1204,7 @@ pub mod ntrailer3 {
             let g_udot_y = metric_matrix * udot_y.fixed_rows::<6>(0);
             let c_uy = contraction * kinv_y.fixed_rows::<6>(0);
             let c_ginv_y = contraction
-                * SVector::from([ginv_0, ginv_1, 0.0, ginv_2, ginv_3, ginv_4]);
+                * SVector::from([ginv_0, ginv_1, 0.0, t_36a4f7, t_443e06, ginv_4]);
             let u_c_ginv_y = solve(
                 &kkt_lu,
                 [
@@ -1264,7 +1249,7 @@ pub mod ntrailer3 {
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<6>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<6>(0);
             let c_ginv_y2 = contraction
-                * SVector::from([ginv2_0, ginv2_1, 0.0, ginv2_2, ginv2_3, ginv2_4]);
+                * SVector::from([ginv2_0, ginv2_1, 0.0, t_24c1e8, t_b117b5, ginv2_4]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
                 [
@@ -1309,7 +1294,7 @@ pub mod ntrailer3 {
             let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<6>(0);
             let c_uy3 = contraction * kinv_y3.fixed_rows::<6>(0);
             let c_ginv_y3 = contraction
-                * SVector::from([0.0, 0.0, ginv3_0, 0.0, 0.0, 0.0]);
+                * SVector::from([0.0, 0.0, metric_dinv2_0, 0.0, 0.0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
                 [
@@ -1354,7 +1339,7 @@ pub mod ntrailer3 {
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<6>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<6>(0);
             let c_ginv_y4 = contraction
-                * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2, ginv4_3, ginv4_4]);
+                * SVector::from([ginv4_0, ginv4_1, 0.0, t_9edd1b, t_a5f5c3, ginv4_4]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
                 [
@@ -1399,7 +1384,7 @@ pub mod ntrailer3 {
             let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<6>(0);
             let c_uy5 = contraction * kinv_y5.fixed_rows::<6>(0);
             let c_ginv_y5 = contraction
-                * SVector::from([ginv5_0, ginv5_1, 0.0, ginv5_2, ginv5_3, ginv5_4]);
+                * SVector::from([ginv5_0, ginv5_1, 0.0, t_79a87a, ginv5_3, ginv5_4]);
             let u_c_ginv_y5 = solve(
                 &kkt_lu,
                 [
@@ -1444,7 +1429,14 @@ pub mod ntrailer3 {
             let g_udot_y6 = metric_matrix * udot_y6.fixed_rows::<6>(0);
             let c_uy6 = contraction * kinv_y6.fixed_rows::<6>(0);
             let c_ginv_y6 = contraction
-                * SVector::from([ginv6_0, ginv6_1, 0.0, ginv6_2, ginv6_3, ginv6_4]);
+                * SVector::from([
+                    ginv6_0,
+                    ginv6_1,
+                    0.0,
+                    ginv6_2,
+                    ginv6_3,
+                    metric_dinv5_0,
+                ]);
             let u_c_ginv_y6 = solve(
                 &kkt_lu,
                 [
@@ -1619,29 +1611,27 @@ pub mod ntrailer3 {
             let t_52ad3f = 0.5 * m * (d * d)
                 * (dth3 * -(2.0 * dth1 * t_a5df52 + 2.0 * dth2 * t_963bea)
                     + 2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138);
-            let t_2a4d68 = gamma_dx + edx_dth1_0 * (gamma_dth1 - (gforce3_0 + t_5aa51b))
+            let force_fwd_0 = gamma_dx
+                + edx_dth1_0 * (gamma_dth1 - (gforce3_0 + t_5aa51b))
                 + edx_dth2_0 * (gamma_dth2 - (gforce4_0 + t_e0a8ad))
                 + edx_dth3_0 * (gamma_dth3 - (gforce5_0 + t_52ad3f))
                 - (adjp1x_force_0 + t_bdebc7);
-            let force_fwd_0 = t_2a4d68;
             let t_b2395e = 0.5 * d * m
                 * (6.0 * (dth1 * dth1) * s_th1 + 4.0 * (dth2 * dth2) * s_th2
                     + 2.0 * (dth3 * dth3) * s_th3);
-            let t_3772f8 = gamma_dy + edy_dth1_0 * (gamma_dth1 - (gforce3_0 + t_5aa51b))
+            let force_fwd_1 = gamma_dy
+                + edy_dth1_0 * (gamma_dth1 - (gforce3_0 + t_5aa51b))
                 + edy_dth2_0 * (gamma_dth2 - (gforce4_0 + t_e0a8ad))
                 + edy_dth3_0 * (gamma_dth3 - (gforce5_0 + t_52ad3f))
-                - (rkkt_ldl[0] * t_2a4d68 + adjp1y_force_0 + t_b2395e);
-            let force_fwd_1 = t_3772f8;
-            let force_fwd_2 = gamma_dth0;
+                - (rkkt_ldl[0] * force_fwd_0 + adjp1y_force_0 + t_b2395e);
             let (s_th0, c_th0) = th0.sin_cos();
-            let force_fwd_3 = -(dth0 * (dx * c_th0 + dy * s_th0) + rkkt_ldl[1] * t_2a4d68
-                + rkkt_ldl[2] * t_3772f8);
+            let force_fwd_3 = -(dth0 * (dx * c_th0 + dy * s_th0)
+                + rkkt_ldl[1] * force_fwd_0 + rkkt_ldl[2] * force_fwd_1);
             let t_010956 = force_fwd_1 * rkkt_ldl[4]
                 - force_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
             let force_0 = force_fwd_0 * rkkt_ldl[3]
                 - (rkkt_ldl[0] * t_010956 + force_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
-            let force_1 = t_010956;
-            let force_2 = force_fwd_2 * rkkt_ldl[5];
+            let force_2 = gamma_dth0 * rkkt_ldl[5];
             let t_008ae4 = 3.0 * d * m * s_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
             let t_f4bf88 = d * m * s_th3;
@@ -1897,9 +1887,9 @@ pub mod ntrailer3 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<6>(0);
 
-            let t_ee2a79 = edx_dth1_0 * force_0 + edy_dth1_0 * force_1 + force_dth1_0;
-            let t_e847f6 = edx_dth3_0 * force_0 + edy_dth3_0 * force_1 + force_dth3_0;
-            let t_36c4d4 = edx_dth2_0 * force_0 + edy_dth2_0 * force_1 + force_dth2_0;
+            let t_ee2a79 = edx_dth1_0 * force_0 + edy_dth1_0 * t_010956 + force_dth1_0;
+            let t_e847f6 = edx_dth3_0 * force_0 + edy_dth3_0 * t_010956 + force_dth3_0;
+            let t_36c4d4 = edx_dth2_0 * force_0 + edy_dth2_0 * t_010956 + force_dth2_0;
             let paper = SVector::from([
                 -(gamma_dx + g_udot_y[0] + c_uy[0]
                     - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
@@ -1922,18 +1912,19 @@ pub mod ntrailer3 {
                 m
                     * (d
                         * -(3.0 * c_th1 * t_ee2a79 + 2.0 * c_th2 * t_36c4d4
-                            + c_th3 * t_e847f6) + 4.0 * force_1) - (gamma_dy - t_b2395e),
+                            + c_th3 * t_e847f6) + 4.0 * t_010956)
+                    - (gamma_dy - t_b2395e),
                 force_2 * j - gamma_dth0,
                 m
-                    * (d * (3.0 * force_0 * s_th1 - 3.0 * force_1 * c_th1)
+                    * (d * (3.0 * force_0 * s_th1 - 3.0 * t_010956 * c_th1)
                         + d * d * (t_62d425 * t_36c4d4 + t_0cb26f * t_e847f6))
                     + t_7dea4c * t_ee2a79 - (gamma_dth1 - t_5aa51b),
                 m
-                    * (d * (2.0 * force_0 * s_th2 - 2.0 * force_1 * c_th2)
+                    * (d * (2.0 * force_0 * s_th2 - 2.0 * t_010956 * c_th2)
                         + d * d * (t_62d425 * t_ee2a79 + t_e847f6 * t_77c205))
                     + t_5a72ba * t_36c4d4 - (gamma_dth2 - t_e0a8ad),
                 m
-                    * (d * (force_0 * s_th3 - force_1 * c_th3)
+                    * (d * (force_0 * s_th3 - t_010956 * c_th3)
                         + d * d * (t_0cb26f * t_ee2a79 + t_36c4d4 * t_77c205))
                     + t_6154fb * t_e847f6 - (gamma_dth3 - t_52ad3f),
             ]);
@@ -2001,28 +1992,24 @@ pub mod ntrailer3 {
             let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let t_a2ca4e = x + edx_dth1_0 * s_th1 + edx_dth2_0 * s_th2
+            let grad_fwd_0 = x + edx_dth1_0 * s_th1 + edx_dth2_0 * s_th2
                 + edx_dth3_0 * s_th3;
-            let grad_fwd_0 = t_a2ca4e;
-            let t_42d028 = y + edy_dth1_0 * s_th1 + edy_dth2_0 * s_th2
-                + edy_dth3_0 * s_th3 - rkkt_ldl[0] * t_a2ca4e;
-            let grad_fwd_1 = t_42d028;
+            let grad_fwd_1 = y + edy_dth1_0 * s_th1 + edy_dth2_0 * s_th2
+                + edy_dth3_0 * s_th3 - rkkt_ldl[0] * grad_fwd_0;
             let s_th0 = th0.sin();
-            let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_ldl[1] * t_a2ca4e + rkkt_ldl[2] * t_42d028);
+            let grad_fwd_3 = -(rkkt_ldl[1] * grad_fwd_0 + rkkt_ldl[2] * grad_fwd_1);
             let t_489e99 = grad_fwd_1 * rkkt_ldl[4]
                 - grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
             let grad_0 = grad_fwd_0 * rkkt_ldl[3]
                 - (rkkt_ldl[0] * t_489e99 + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
-            let grad_1 = t_489e99;
-            let grad_2 = grad_fwd_2 * rkkt_ldl[5];
-            let t_3eb205 = edx_dth1_0 * grad_0 + edy_dth1_0 * grad_1;
+            let grad_2 = s_th0 * rkkt_ldl[5];
+            let t_3eb205 = edx_dth1_0 * grad_0 + edy_dth1_0 * t_489e99;
             let dp1x_grad_0 = d * s_th1 * t_3eb205 + grad_0;
-            let dp1y_grad_0 = grad_1 - d * c_th1 * t_3eb205;
-            let t_798c10 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
+            let dp1y_grad_0 = t_489e99 - d * c_th1 * t_3eb205;
+            let t_798c10 = edx_dth2_0 * grad_0 + edy_dth2_0 * t_489e99;
             let dp2x_grad_0 = d * s_th2 * t_798c10 + dp1x_grad_0;
             let dp2y_grad_0 = dp1y_grad_0 - d * c_th2 * t_798c10;
-            let t_38465c = edx_dth3_0 * grad_0 + edy_dth3_0 * grad_1;
+            let t_38465c = edx_dth3_0 * grad_0 + edy_dth3_0 * t_489e99;
             let dp3x_grad_0 = d * s_th3 * t_38465c + dp2x_grad_0;
             let dp3y_grad_0 = dp2y_grad_0 - d * c_th3 * t_38465c;
             let adjp3y_grad_0 = dp3y_grad_0 * m;
@@ -2031,7 +2018,7 @@ pub mod ntrailer3 {
             let adjp2x_grad_0 = dp2x_grad_0 * m + adjp3x_grad_0;
             let adjp1y_grad_0 = dp1y_grad_0 * m + adjp2y_grad_0;
             let adjp1x_grad_0 = dp1x_grad_0 * m + adjp2x_grad_0;
-            let adjp0y_grad_0 = grad_1 * m + adjp1y_grad_0;
+            let adjp0y_grad_0 = t_489e99 * m + adjp1y_grad_0;
             let adjp0x_grad_0 = grad_0 * m + adjp1x_grad_0;
             let ggrad2_0 = grad_2 * j;
             let ggrad3_0 = d * (adjp1x_grad_0 * s_th1 - adjp1y_grad_0 * c_th1)
@@ -2153,8 +2140,7 @@ pub mod ntrailer3 {
             let adjp2x_z_0 = dp2x_z_0 * m + adjp3x_z_0;
             let adjp1y_z_0 = dp1y_z_0 * m + adjp2y_z_0;
             let adjp1x_z_0 = dp1x_z_0 * m + adjp2x_z_0;
-            let t_b9fea9 = d * dth1 * z_dth1 * c_th1;
-            let dp1x_z_tv_0 = t_b9fea9;
+            let dp1x_z_tv_0 = d * dth1 * z_dth1 * c_th1;
             let t_2ec04d = d * dth2 * z_dth2 * c_th2;
             let dp2x_z_tv_0 = dp1x_z_tv_0 + t_2ec04d;
             let t_d9becd = d * dth3 * z_dth3 * c_th3;
@@ -2162,14 +2148,12 @@ pub mod ntrailer3 {
             let adjp3x_z_tv_0 = dp3x_z_tv_0 * m;
             let adjp2x_z_tv_0 = dp2x_z_tv_0 * m + adjp3x_z_tv_0;
             let adjp1x_z_tv_0 = dp1x_z_tv_0 * m + adjp2x_z_tv_0;
-            let dp1x_v_tz_0 = t_b9fea9;
-            let dp2x_v_tz_0 = dp1x_v_tz_0 + t_2ec04d;
+            let dp2x_v_tz_0 = dp1x_z_tv_0 + t_2ec04d;
             let dp3x_v_tz_0 = dp2x_v_tz_0 + t_d9becd;
             let adjp3x_v_tz_0 = dp3x_v_tz_0 * m;
             let adjp2x_v_tz_0 = dp2x_v_tz_0 * m + adjp3x_v_tz_0;
-            let adjp1x_v_tz_0 = dp1x_v_tz_0 * m + adjp2x_v_tz_0;
-            let t_b8c891 = d * dth1 * z_dth1 * s_th1;
-            let dp1y_z_tv_0 = t_b8c891;
+            let adjp1x_v_tz_0 = dp1x_z_tv_0 * m + adjp2x_v_tz_0;
+            let dp1y_z_tv_0 = d * dth1 * z_dth1 * s_th1;
             let t_58c92d = d * dth2 * z_dth2 * s_th2;
             let dp2y_z_tv_0 = dp1y_z_tv_0 + t_58c92d;
             let t_336598 = d * dth3 * z_dth3 * s_th3;
@@ -2177,12 +2161,11 @@ pub mod ntrailer3 {
             let adjp3y_z_tv_0 = dp3y_z_tv_0 * m;
             let adjp2y_z_tv_0 = dp2y_z_tv_0 * m + adjp3y_z_tv_0;
             let adjp1y_z_tv_0 = dp1y_z_tv_0 * m + adjp2y_z_tv_0;
-            let dp1y_v_tz_0 = t_b8c891;
-            let dp2y_v_tz_0 = dp1y_v_tz_0 + t_58c92d;
+            let dp2y_v_tz_0 = dp1y_z_tv_0 + t_58c92d;
             let dp3y_v_tz_0 = dp2y_v_tz_0 + t_336598;
             let adjp3y_v_tz_0 = dp3y_v_tz_0 * m;
             let adjp2y_v_tz_0 = dp2y_v_tz_0 * m + adjp3y_v_tz_0;
-            let adjp1y_v_tz_0 = dp1y_v_tz_0 * m + adjp2y_v_tz_0;
+            let adjp1y_v_tz_0 = dp1y_z_tv_0 * m + adjp2y_v_tz_0;
             let t_7ffec6 = dth1 * (adjp1y_z_0 * s_th1 + adjp1x_z_0 * c_th1);
             let gz3_tv_0 = d
                 * (adjp1x_z_tv_0 * s_th1 + t_7ffec6 - adjp1y_z_tv_0 * c_th1);
@@ -2249,33 +2232,29 @@ pub mod ntrailer3 {
                 - (0.5 * (gz4_tv_0 + gv4_tz_0 - d * (t_95a840 + t_92d688)) + gzdot4_0);
             let t_48b798 = s_th3
                 - (0.5 * (gz5_tv_0 + gv5_tz_0 - d * (t_3182e9 + t_a9b276)) + gzdot5_0);
-            let t_bd145d = x + edx_dth1_0 * t_048c13 + edx_dth2_0 * t_6e85bf
+            let zdot_fwd_0 = x + edx_dth1_0 * t_048c13 + edx_dth2_0 * t_6e85bf
                 + edx_dth3_0 * t_48b798
                 - (0.5 * (adjp1x_z_tv_0 + adjp1x_v_tz_0) + adjp1x_zdot_0);
-            let zdot_fwd_0 = t_bd145d;
-            let t_d3a770 = y + edy_dth1_0 * t_048c13 + edy_dth2_0 * t_6e85bf
+            let zdot_fwd_1 = y + edy_dth1_0 * t_048c13 + edy_dth2_0 * t_6e85bf
                 + edy_dth3_0 * t_48b798
-                - (0.5 * (adjp1y_z_tv_0 + adjp1y_v_tz_0) + rkkt_ldl[0] * t_bd145d
+                - (0.5 * (adjp1y_z_tv_0 + adjp1y_v_tz_0) + rkkt_ldl[0] * zdot_fwd_0
                     + adjp1y_zdot_0);
-            let zdot_fwd_1 = t_d3a770;
             let (s_th0, c_th0) = th0.sin_cos();
-            let zdot_fwd_2 = s_th0;
             let zdot_fwd_3 = -(dth0 * (z_dx * c_th0 + z_dy * s_th0)
-                + rkkt_ldl[1] * t_bd145d + rkkt_ldl[2] * t_d3a770);
+                + rkkt_ldl[1] * zdot_fwd_0 + rkkt_ldl[2] * zdot_fwd_1);
             let t_ac9df6 = rkkt_ldl[4] * zdot_fwd_1
                 - rkkt_ldl[6] * rkkt_ldl[2] * zdot_fwd_3;
             let zdot_0 = rkkt_ldl[3] * zdot_fwd_0
                 - (rkkt_ldl[0] * t_ac9df6 + rkkt_ldl[6] * rkkt_ldl[1] * zdot_fwd_3);
-            let zdot_1 = t_ac9df6;
-            let zdot_2 = rkkt_ldl[5] * zdot_fwd_2;
+            let zdot_2 = rkkt_ldl[5] * s_th0;
 
             let z_dot = SVector::from([
                 zdot_0,
-                zdot_1,
+                t_ac9df6,
                 zdot_2,
-                edx_dth1_0 * zdot_0 + edy_dth1_0 * zdot_1 + zdot_dth1_0,
-                edx_dth2_0 * zdot_0 + edy_dth2_0 * zdot_1 + zdot_dth2_0,
-                edx_dth3_0 * zdot_0 + edy_dth3_0 * zdot_1 + zdot_dth3_0,
+                edx_dth1_0 * zdot_0 + edy_dth1_0 * t_ac9df6 + zdot_dth1_0,
+                edx_dth2_0 * zdot_0 + edy_dth2_0 * t_ac9df6 + zdot_dth2_0,
+                edx_dth3_0 * zdot_0 + edy_dth3_0 * t_ac9df6 + zdot_dth3_0,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -2463,8 +2442,7 @@ pub mod ntrailer3 {
                 - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_dinv2_0 = 1.0 / j;
             let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
                 + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
@@ -2509,27 +2487,23 @@ pub mod ntrailer3 {
                     - 0.5 * d * dth2
                         * (2.0 * adjp2y_v_0 * s_th2 + 2.0 * adjp2x_v_0 * c_th2)
                     + kp * s_th2 + gv4_0 * kd + gz4_0 * ki + gvdot4_0);
-            let t_3d59b7 = d_dx + edx_dth1_0 * t_9e39d4 + edx_dth2_0 * t_0b44db
+            let vdot_fwd_0 = d_dx + edx_dth1_0 * t_9e39d4 + edx_dth2_0 * t_0b44db
                 + edx_dth3_0 * t_c85cce
                 - (kp * x + adjp0x_v_0 * kd + adjp0x_z_0 * ki + adjp1x_v_tv_0
                     + adjp1x_vdot_0);
-            let vdot_fwd_0 = t_3d59b7;
-            let t_a1b997 = d_dy + edy_dth1_0 * t_9e39d4 + edy_dth2_0 * t_0b44db
+            let vdot_fwd_1 = d_dy + edy_dth1_0 * t_9e39d4 + edy_dth2_0 * t_0b44db
                 + edy_dth3_0 * t_c85cce
                 - (kp * y + adjp0y_v_0 * kd + adjp0y_z_0 * ki + adjp1y_v_tv_0
-                    + rkkt_l0_0 * t_3d59b7 + adjp1y_vdot_0);
-            let vdot_fwd_1 = t_a1b997;
+                    + rkkt_l0_0 * vdot_fwd_0 + adjp1y_vdot_0);
             let vdot_fwd_2 = d_dth0 - (kp * s_th0 + gv2_0 * kd + gz2_0 * ki);
-            let vdot_fwd_3 = -(dth0 * (dx * c_th0 + dy * s_th0) + rkkt_l0_1 * t_3d59b7
-                + rkkt_l1_0 * t_a1b997);
+            let vdot_fwd_3 = -(dth0 * (dx * c_th0 + dy * s_th0) + rkkt_l0_1 * vdot_fwd_0
+                + rkkt_l1_0 * vdot_fwd_1);
             let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1
                 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
             let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
                 - (rkkt_l0_0 * t_2589d8 + rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3);
-            let vdot_1 = t_2589d8;
             let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
-            let t_b9fea9 = d * dth1 * z_dth1 * c_th1;
-            let dp1x_z_tv_0 = t_b9fea9;
+            let dp1x_z_tv_0 = d * dth1 * z_dth1 * c_th1;
             let t_2ec04d = d * dth2 * z_dth2 * c_th2;
             let dp2x_z_tv_0 = dp1x_z_tv_0 + t_2ec04d;
             let t_d9becd = d * dth3 * z_dth3 * c_th3;
@@ -2537,14 +2511,12 @@ pub mod ntrailer3 {
             let adjp3x_z_tv_0 = dp3x_z_tv_0 * m;
             let adjp2x_z_tv_0 = dp2x_z_tv_0 * m + adjp3x_z_tv_0;
             let adjp1x_z_tv_0 = dp1x_z_tv_0 * m + adjp2x_z_tv_0;
-            let dp1x_v_tz_0 = t_b9fea9;
-            let dp2x_v_tz_0 = dp1x_v_tz_0 + t_2ec04d;
+            let dp2x_v_tz_0 = dp1x_z_tv_0 + t_2ec04d;
             let dp3x_v_tz_0 = dp2x_v_tz_0 + t_d9becd;
             let adjp3x_v_tz_0 = dp3x_v_tz_0 * m;
             let adjp2x_v_tz_0 = dp2x_v_tz_0 * m + adjp3x_v_tz_0;
-            let adjp1x_v_tz_0 = dp1x_v_tz_0 * m + adjp2x_v_tz_0;
-            let t_b8c891 = d * dth1 * z_dth1 * s_th1;
-            let dp1y_z_tv_0 = t_b8c891;
+            let adjp1x_v_tz_0 = dp1x_z_tv_0 * m + adjp2x_v_tz_0;
+            let dp1y_z_tv_0 = d * dth1 * z_dth1 * s_th1;
             let t_58c92d = d * dth2 * z_dth2 * s_th2;
             let dp2y_z_tv_0 = dp1y_z_tv_0 + t_58c92d;
             let t_336598 = d * dth3 * z_dth3 * s_th3;
@@ -2552,12 +2524,11 @@ pub mod ntrailer3 {
             let adjp3y_z_tv_0 = dp3y_z_tv_0 * m;
             let adjp2y_z_tv_0 = dp2y_z_tv_0 * m + adjp3y_z_tv_0;
             let adjp1y_z_tv_0 = dp1y_z_tv_0 * m + adjp2y_z_tv_0;
-            let dp1y_v_tz_0 = t_b8c891;
-            let dp2y_v_tz_0 = dp1y_v_tz_0 + t_58c92d;
+            let dp2y_v_tz_0 = dp1y_z_tv_0 + t_58c92d;
             let dp3y_v_tz_0 = dp2y_v_tz_0 + t_336598;
             let adjp3y_v_tz_0 = dp3y_v_tz_0 * m;
             let adjp2y_v_tz_0 = dp2y_v_tz_0 * m + adjp3y_v_tz_0;
-            let adjp1y_v_tz_0 = dp1y_v_tz_0 * m + adjp2y_v_tz_0;
+            let adjp1y_v_tz_0 = dp1y_z_tv_0 * m + adjp2y_v_tz_0;
             let t_a2ca4d = dth1 * (adjp1y_z_0 * s_th1 + adjp1x_z_0 * c_th1);
             let gz3_tv_0 = d
                 * (adjp1x_z_tv_0 * s_th1 + t_a2ca4d - adjp1y_z_tv_0 * c_th1);
@@ -2608,40 +2579,36 @@ pub mod ntrailer3 {
             let t_9cb96b = s_th2
                 - (0.5 * (gz4_tv_0 + gv4_tz_0 - d * (z_dth2 * t_41905e + t_e14fa9))
                     + gzdot4_0);
-            let t_eba25d = x + edx_dth1_0 * t_7bed64 + edx_dth2_0 * t_9cb96b
+            let zdot_fwd_0 = x + edx_dth1_0 * t_7bed64 + edx_dth2_0 * t_9cb96b
                 + edx_dth3_0 * t_f80f54
                 - (0.5 * (adjp1x_z_tv_0 + adjp1x_v_tz_0) + adjp1x_zdot_0);
-            let zdot_fwd_0 = t_eba25d;
-            let t_2dd96d = y + edy_dth1_0 * t_7bed64 + edy_dth2_0 * t_9cb96b
+            let zdot_fwd_1 = y + edy_dth1_0 * t_7bed64 + edy_dth2_0 * t_9cb96b
                 + edy_dth3_0 * t_f80f54
-                - (rkkt_l0_0 * t_eba25d + 0.5 * (adjp1y_z_tv_0 + adjp1y_v_tz_0)
+                - (rkkt_l0_0 * zdot_fwd_0 + 0.5 * (adjp1y_z_tv_0 + adjp1y_v_tz_0)
                     + adjp1y_zdot_0);
-            let zdot_fwd_1 = t_2dd96d;
-            let zdot_fwd_2 = s_th0;
             let zdot_fwd_3 = -(dth0 * (z_dx * c_th0 + z_dy * s_th0)
-                + rkkt_l0_1 * t_eba25d + rkkt_l1_0 * t_2dd96d);
+                + rkkt_l0_1 * zdot_fwd_0 + rkkt_l1_0 * zdot_fwd_1);
             let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1
                 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
                 - (rkkt_l0_0 * t_84e563 + rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3);
-            let zdot_1 = t_84e563;
-            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
+            let zdot_2 = rkkt_dinv2_0 * s_th0;
 
             let v_dot = SVector::from([
                 vdot_0,
-                vdot_1,
+                t_2589d8,
                 vdot_2,
-                edx_dth1_0 * vdot_0 + edy_dth1_0 * vdot_1 + vdot_dth1_0,
-                edx_dth2_0 * vdot_0 + edy_dth2_0 * vdot_1 + vdot_dth2_0,
-                edx_dth3_0 * vdot_0 + edy_dth3_0 * vdot_1 + vdot_dth3_0,
+                edx_dth1_0 * vdot_0 + edy_dth1_0 * t_2589d8 + vdot_dth1_0,
+                edx_dth2_0 * vdot_0 + edy_dth2_0 * t_2589d8 + vdot_dth2_0,
+                edx_dth3_0 * vdot_0 + edy_dth3_0 * t_2589d8 + vdot_dth3_0,
             ]);
             let z_dot = SVector::from([
                 zdot_0,
-                zdot_1,
+                t_84e563,
                 zdot_2,
-                edx_dth1_0 * zdot_0 + edy_dth1_0 * zdot_1 + zdot_dth1_0,
-                edx_dth2_0 * zdot_0 + edy_dth2_0 * zdot_1 + zdot_dth2_0,
-                edx_dth3_0 * zdot_0 + edy_dth3_0 * zdot_1 + zdot_dth3_0,
+                edx_dth1_0 * zdot_0 + edy_dth1_0 * t_84e563 + zdot_dth1_0,
+                edx_dth2_0 * zdot_0 + edy_dth2_0 * t_84e563 + zdot_dth2_0,
+                edx_dth3_0 * zdot_0 + edy_dth3_0 * t_84e563 + zdot_dth3_0,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -3485,32 +3452,29 @@ pub mod ntrailer3 {
                     - 0.5 * d * dth2
                         * (2.0 * adjp2y_v_0 * s_th2 + 2.0 * adjp2x_v_0 * c_th2)
                     + gvdot4_0);
-            let t_15a130 = d_dx + gamma_dx + edx_dth1_0 * t_ea137f
+            let vdot_fwd_0 = d_dx + gamma_dx + edx_dth1_0 * t_ea137f
                 + edx_dth2_0 * t_7b76ec + edx_dth3_0 * t_91789f
                 - (adjp1x_v_tv_0 + adjp1x_vdot_0);
-            let vdot_fwd_0 = t_15a130;
-            let t_353e1e = d_dy + gamma_dy + edy_dth1_0 * t_ea137f
+            let vdot_fwd_1 = d_dy + gamma_dy + edy_dth1_0 * t_ea137f
                 + edy_dth2_0 * t_7b76ec + edy_dth3_0 * t_91789f
-                - (adjp1y_v_tv_0 + rkkt_ldl[0] * t_15a130 + adjp1y_vdot_0);
-            let vdot_fwd_1 = t_353e1e;
+                - (adjp1y_v_tv_0 + rkkt_ldl[0] * vdot_fwd_0 + adjp1y_vdot_0);
             let vdot_fwd_2 = d_dth0 + gamma_dth0;
             let (s_th0, c_th0) = th0.sin_cos();
-            let vdot_fwd_3 = -(dth0 * (dx * c_th0 + dy * s_th0) + rkkt_ldl[1] * t_15a130
-                + rkkt_ldl[2] * t_353e1e);
+            let vdot_fwd_3 = -(dth0 * (dx * c_th0 + dy * s_th0)
+                + rkkt_ldl[1] * vdot_fwd_0 + rkkt_ldl[2] * vdot_fwd_1);
             let t_98cc4d = rkkt_ldl[4] * vdot_fwd_1
                 - rkkt_ldl[6] * rkkt_ldl[2] * vdot_fwd_3;
             let vdot_0 = rkkt_ldl[3] * vdot_fwd_0
                 - (rkkt_ldl[0] * t_98cc4d + rkkt_ldl[6] * rkkt_ldl[1] * vdot_fwd_3);
-            let vdot_1 = t_98cc4d;
             let vdot_2 = rkkt_ldl[5] * vdot_fwd_2;
 
             let v_dot = SVector::from([
                 vdot_0,
-                vdot_1,
+                t_98cc4d,
                 vdot_2,
-                edx_dth1_0 * vdot_0 + edy_dth1_0 * vdot_1 + vdot_dth1_0,
-                edx_dth2_0 * vdot_0 + edy_dth2_0 * vdot_1 + vdot_dth2_0,
-                edx_dth3_0 * vdot_0 + edy_dth3_0 * vdot_1 + vdot_dth3_0,
+                edx_dth1_0 * vdot_0 + edy_dth1_0 * t_98cc4d + vdot_dth1_0,
+                edx_dth2_0 * vdot_0 + edy_dth2_0 * t_98cc4d + vdot_dth2_0,
+                edx_dth3_0 * vdot_0 + edy_dth3_0 * t_98cc4d + vdot_dth3_0,
             ]);
             finite("plant", &[v_dot.as_slice()])?;
             Ok(v_dot)
@@ -3596,49 +3560,39 @@ pub mod ntrailer3 {
             let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let t_8cff16 = adjp0x_z_0 + edx_dth1_0 * gz3_0 + edx_dth2_0 * gz4_0
+            let z_projected_fwd_0 = adjp0x_z_0 + edx_dth1_0 * gz3_0 + edx_dth2_0 * gz4_0
                 + edx_dth3_0 * gz5_0;
-            let z_projected_fwd_0 = t_8cff16;
-            let t_33c3d5 = adjp0y_z_0 + edy_dth1_0 * gz3_0 + edy_dth2_0 * gz4_0
-                + edy_dth3_0 * gz5_0 - rkkt_ldl[0] * t_8cff16;
-            let z_projected_fwd_1 = t_33c3d5;
-            let z_projected_fwd_2 = gz2_0;
-            let z_projected_fwd_3 = -(rkkt_ldl[1] * t_8cff16 + rkkt_ldl[2] * t_33c3d5);
+            let z_projected_fwd_1 = adjp0y_z_0 + edy_dth1_0 * gz3_0 + edy_dth2_0 * gz4_0
+                + edy_dth3_0 * gz5_0 - rkkt_ldl[0] * z_projected_fwd_0;
+            let z_projected_fwd_3 = -(rkkt_ldl[1] * z_projected_fwd_0
+                + rkkt_ldl[2] * z_projected_fwd_1);
             let t_3b5c01 = rkkt_ldl[4] * z_projected_fwd_1
                 - rkkt_ldl[6] * rkkt_ldl[2] * z_projected_fwd_3;
             let z_projected_0 = rkkt_ldl[3] * z_projected_fwd_0
                 - (rkkt_ldl[0] * t_3b5c01
                     + rkkt_ldl[6] * rkkt_ldl[1] * z_projected_fwd_3);
-            let z_projected_1 = t_3b5c01;
-            let z_projected_2 = rkkt_ldl[5] * z_projected_fwd_2;
-            let z_p_0 = z_projected_0;
-            let z_p_1 = z_projected_1;
-            let z_p_2 = z_projected_2;
-            let z_p_3 = edx_dth1_0 * z_projected_0 + edy_dth1_0 * z_projected_1;
-            let z_p_4 = edx_dth2_0 * z_projected_0 + edy_dth2_0 * z_projected_1;
-            let z_p_5 = edx_dth3_0 * z_projected_0 + edy_dth3_0 * z_projected_1;
-            let t_f0a5a2 = x + edx_dth1_0 * s_th1 + edx_dth2_0 * s_th2
+            let z_projected_2 = rkkt_ldl[5] * gz2_0;
+            let z_p_3 = edx_dth1_0 * z_projected_0 + edy_dth1_0 * t_3b5c01;
+            let z_p_4 = edx_dth2_0 * z_projected_0 + edy_dth2_0 * t_3b5c01;
+            let z_p_5 = edx_dth3_0 * z_projected_0 + edy_dth3_0 * t_3b5c01;
+            let grad_fwd_0 = x + edx_dth1_0 * s_th1 + edx_dth2_0 * s_th2
                 + edx_dth3_0 * s_th3;
-            let grad_fwd_0 = t_f0a5a2;
-            let t_0bf8b0 = y + edy_dth1_0 * s_th1 + edy_dth2_0 * s_th2
-                + edy_dth3_0 * s_th3 - rkkt_ldl[0] * t_f0a5a2;
-            let grad_fwd_1 = t_0bf8b0;
+            let grad_fwd_1 = y + edy_dth1_0 * s_th1 + edy_dth2_0 * s_th2
+                + edy_dth3_0 * s_th3 - rkkt_ldl[0] * grad_fwd_0;
             let (s_th0, c_th0) = th0.sin_cos();
-            let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_ldl[1] * t_f0a5a2 + rkkt_ldl[2] * t_0bf8b0);
+            let grad_fwd_3 = -(rkkt_ldl[1] * grad_fwd_0 + rkkt_ldl[2] * grad_fwd_1);
             let t_b3dedb = grad_fwd_1 * rkkt_ldl[4]
                 - grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
             let grad_0 = grad_fwd_0 * rkkt_ldl[3]
                 - (rkkt_ldl[0] * t_b3dedb + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
-            let grad_1 = t_b3dedb;
-            let grad_2 = grad_fwd_2 * rkkt_ldl[5];
-            let t_562053 = edx_dth1_0 * grad_0 + edy_dth1_0 * grad_1;
+            let grad_2 = s_th0 * rkkt_ldl[5];
+            let t_562053 = edx_dth1_0 * grad_0 + edy_dth1_0 * t_b3dedb;
             let dp1x_grad_0 = d * s_th1 * t_562053 + grad_0;
-            let dp1y_grad_0 = grad_1 - d * c_th1 * t_562053;
-            let t_451975 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
+            let dp1y_grad_0 = t_b3dedb - d * c_th1 * t_562053;
+            let t_451975 = edx_dth2_0 * grad_0 + edy_dth2_0 * t_b3dedb;
             let dp2x_grad_0 = d * s_th2 * t_451975 + dp1x_grad_0;
             let dp2y_grad_0 = dp1y_grad_0 - d * c_th2 * t_451975;
-            let t_32e867 = edx_dth3_0 * grad_0 + edy_dth3_0 * grad_1;
+            let t_32e867 = edx_dth3_0 * grad_0 + edy_dth3_0 * t_b3dedb;
             let dp3x_grad_0 = d * s_th3 * t_32e867 + dp2x_grad_0;
             let dp3y_grad_0 = dp2y_grad_0 - d * c_th3 * t_32e867;
             let adjp3y_grad_0 = dp3y_grad_0 * m;
@@ -3647,7 +3601,7 @@ pub mod ntrailer3 {
             let adjp2x_grad_0 = dp2x_grad_0 * m + adjp3x_grad_0;
             let adjp1y_grad_0 = dp1y_grad_0 * m + adjp2y_grad_0;
             let adjp1x_grad_0 = dp1x_grad_0 * m + adjp2x_grad_0;
-            let adjp0y_grad_0 = grad_1 * m + adjp1y_grad_0;
+            let adjp0y_grad_0 = t_b3dedb * m + adjp1y_grad_0;
             let adjp0x_grad_0 = grad_0 * m + adjp1x_grad_0;
             let ggrad2_0 = grad_2 * j;
             let ggrad3_0 = d * (adjp1x_grad_0 * s_th1 - adjp1y_grad_0 * c_th1)
@@ -3674,8 +3628,8 @@ pub mod ntrailer3 {
             let gv3_0 = j * dth1 + d * (adjp1x_v_0 * s_th1 - adjp1y_v_0 * c_th1);
             let gv4_0 = j * dth2 + d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2);
             let gv5_0 = j * dth3 + d * (adjp3x_v_0 * s_th3 - adjp3y_v_0 * c_th3);
-            let dp1x_zp_0 = z_p_3 * d * s_th1 + z_p_0;
-            let dp1y_zp_0 = z_p_1 - z_p_3 * d * c_th1;
+            let dp1x_zp_0 = z_p_3 * d * s_th1 + z_projected_0;
+            let dp1y_zp_0 = t_3b5c01 - z_p_3 * d * c_th1;
             let dp2x_zp_0 = z_p_4 * d * s_th2 + dp1x_zp_0;
             let dp2y_zp_0 = dp1y_zp_0 - z_p_4 * d * c_th2;
             let dp3x_zp_0 = z_p_5 * d * s_th3 + dp2x_zp_0;
@@ -3686,14 +3640,13 @@ pub mod ntrailer3 {
             let adjp2x_zp_0 = dp2x_zp_0 * m + adjp3x_zp_0;
             let adjp1y_zp_0 = dp1y_zp_0 * m + adjp2y_zp_0;
             let adjp1x_zp_0 = dp1x_zp_0 * m + adjp2x_zp_0;
-            let adjp0y_zp_0 = z_p_1 * m + adjp1y_zp_0;
-            let adjp0x_zp_0 = z_p_0 * m + adjp1x_zp_0;
-            let gzp2_0 = z_p_2 * j;
+            let adjp0y_zp_0 = t_3b5c01 * m + adjp1y_zp_0;
+            let adjp0x_zp_0 = z_projected_0 * m + adjp1x_zp_0;
+            let gzp2_0 = z_projected_2 * j;
             let gzp3_0 = d * (adjp1x_zp_0 * s_th1 - adjp1y_zp_0 * c_th1) + z_p_3 * j;
             let gzp4_0 = d * (adjp2x_zp_0 * s_th2 - adjp2y_zp_0 * c_th2) + z_p_4 * j;
             let gzp5_0 = d * (adjp3x_zp_0 * s_th3 - adjp3y_zp_0 * c_th3) + z_p_5 * j;
-            let t_814119 = z_p_3 * d * dth1 * c_th1;
-            let dp1x_zp_tv_0 = t_814119;
+            let dp1x_zp_tv_0 = z_p_3 * d * dth1 * c_th1;
             let t_0865d4 = z_p_4 * d * dth2 * c_th2;
             let dp2x_zp_tv_0 = dp1x_zp_tv_0 + t_0865d4;
             let t_4527cd = z_p_5 * d * dth3 * c_th3;
@@ -3701,14 +3654,12 @@ pub mod ntrailer3 {
             let adjp3x_zp_tv_0 = dp3x_zp_tv_0 * m;
             let adjp2x_zp_tv_0 = dp2x_zp_tv_0 * m + adjp3x_zp_tv_0;
             let adjp1x_zp_tv_0 = dp1x_zp_tv_0 * m + adjp2x_zp_tv_0;
-            let dp1x_v_tzp_0 = t_814119;
-            let dp2x_v_tzp_0 = dp1x_v_tzp_0 + t_0865d4;
+            let dp2x_v_tzp_0 = dp1x_zp_tv_0 + t_0865d4;
             let dp3x_v_tzp_0 = dp2x_v_tzp_0 + t_4527cd;
             let adjp3x_v_tzp_0 = dp3x_v_tzp_0 * m;
             let adjp2x_v_tzp_0 = dp2x_v_tzp_0 * m + adjp3x_v_tzp_0;
-            let adjp1x_v_tzp_0 = dp1x_v_tzp_0 * m + adjp2x_v_tzp_0;
-            let t_86eca7 = z_p_3 * d * dth1 * s_th1;
-            let dp1y_zp_tv_0 = t_86eca7;
+            let adjp1x_v_tzp_0 = dp1x_zp_tv_0 * m + adjp2x_v_tzp_0;
+            let dp1y_zp_tv_0 = z_p_3 * d * dth1 * s_th1;
             let t_028e7a = z_p_4 * d * dth2 * s_th2;
             let dp2y_zp_tv_0 = dp1y_zp_tv_0 + t_028e7a;
             let t_05557b = z_p_5 * d * dth3 * s_th3;
@@ -3716,12 +3667,11 @@ pub mod ntrailer3 {
             let adjp3y_zp_tv_0 = dp3y_zp_tv_0 * m;
             let adjp2y_zp_tv_0 = dp2y_zp_tv_0 * m + adjp3y_zp_tv_0;
             let adjp1y_zp_tv_0 = dp1y_zp_tv_0 * m + adjp2y_zp_tv_0;
-            let dp1y_v_tzp_0 = t_86eca7;
-            let dp2y_v_tzp_0 = dp1y_v_tzp_0 + t_028e7a;
+            let dp2y_v_tzp_0 = dp1y_zp_tv_0 + t_028e7a;
             let dp3y_v_tzp_0 = dp2y_v_tzp_0 + t_05557b;
             let adjp3y_v_tzp_0 = dp3y_v_tzp_0 * m;
             let adjp2y_v_tzp_0 = dp2y_v_tzp_0 * m + adjp3y_v_tzp_0;
-            let adjp1y_v_tzp_0 = dp1y_v_tzp_0 * m + adjp2y_v_tzp_0;
+            let adjp1y_v_tzp_0 = dp1y_zp_tv_0 * m + adjp2y_v_tzp_0;
             let t_e9f60c = dth1 * (adjp1y_zp_0 * s_th1 + adjp1x_zp_0 * c_th1);
             let gzp3_tv_0 = d
                 * (adjp1x_zp_tv_0 * s_th1 + t_e9f60c - adjp1y_zp_tv_0 * c_th1);
@@ -3772,24 +3722,20 @@ pub mod ntrailer3 {
                 - (0.5 * (gzp3_tv_0 + gv3_tzp_0 - d * (t_e9f60c + t_ad141d)) + gzdot3_0);
             let t_8f6e80 = s_th3
                 - (0.5 * (gzp5_tv_0 + gv5_tzp_0 - d * (t_e87032 + t_2d8608)) + gzdot5_0);
-            let t_062ac0 = x + edx_dth1_0 * t_11ab57 + edx_dth2_0 * t_265414
+            let zdot_fwd_0 = x + edx_dth1_0 * t_11ab57 + edx_dth2_0 * t_265414
                 + edx_dth3_0 * t_8f6e80
                 - (0.5 * (adjp1x_zp_tv_0 + adjp1x_v_tzp_0) + adjp1x_zdot_0);
-            let zdot_fwd_0 = t_062ac0;
-            let t_bc4b84 = y + edy_dth1_0 * t_11ab57 + edy_dth2_0 * t_265414
+            let zdot_fwd_1 = y + edy_dth1_0 * t_11ab57 + edy_dth2_0 * t_265414
                 + edy_dth3_0 * t_8f6e80
-                - (rkkt_ldl[0] * t_062ac0 + 0.5 * (adjp1y_zp_tv_0 + adjp1y_v_tzp_0)
+                - (rkkt_ldl[0] * zdot_fwd_0 + 0.5 * (adjp1y_zp_tv_0 + adjp1y_v_tzp_0)
                     + adjp1y_zdot_0);
-            let zdot_fwd_1 = t_bc4b84;
-            let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)
-                + rkkt_ldl[1] * t_062ac0 + rkkt_ldl[2] * t_bc4b84);
+            let zdot_fwd_3 = -(dth0 * (z_projected_0 * c_th0 + t_3b5c01 * s_th0)
+                + rkkt_ldl[1] * zdot_fwd_0 + rkkt_ldl[2] * zdot_fwd_1);
             let t_a52d1e = rkkt_ldl[4] * zdot_fwd_1
                 - rkkt_ldl[6] * rkkt_ldl[2] * zdot_fwd_3;
             let zdot_0 = rkkt_ldl[3] * zdot_fwd_0
                 - (rkkt_ldl[0] * t_a52d1e + rkkt_ldl[6] * rkkt_ldl[1] * zdot_fwd_3);
-            let zdot_1 = t_a52d1e;
-            let zdot_2 = rkkt_ldl[5] * zdot_fwd_2;
+            let zdot_2 = rkkt_ldl[5] * s_th0;
 
             let gamma_2 = SVector::from([
                 -(adjp0x_grad_0 * kp + adjp0x_v_0 * kd + adjp0x_zp_0 * ki),
@@ -3800,14 +3746,14 @@ pub mod ntrailer3 {
                 -(ggrad5_0 * kp + gv5_0 * kd + gzp5_0 * ki),
             ]);
             let z_next = SVector::from([
-                zdot_0 * period + z_p_0,
-                zdot_1 * period + z_p_1,
-                zdot_2 * period + z_p_2,
-                period * (edx_dth1_0 * zdot_0 + edy_dth1_0 * zdot_1 + zdot_dth1_0)
+                zdot_0 * period + z_projected_0,
+                t_a52d1e * period + t_3b5c01,
+                zdot_2 * period + z_projected_2,
+                period * (edx_dth1_0 * zdot_0 + edy_dth1_0 * t_a52d1e + zdot_dth1_0)
                     + z_p_3,
-                period * (edx_dth2_0 * zdot_0 + edy_dth2_0 * zdot_1 + zdot_dth2_0)
+                period * (edx_dth2_0 * zdot_0 + edy_dth2_0 * t_a52d1e + zdot_dth2_0)
                     + z_p_4,
-                period * (edx_dth3_0 * zdot_0 + edy_dth3_0 * zdot_1 + zdot_dth3_0)
+                period * (edx_dth3_0 * zdot_0 + edy_dth3_0 * t_a52d1e + zdot_dth3_0)
                     + z_p_5,
             ]);
             finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;

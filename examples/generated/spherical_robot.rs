@@ -490,30 +490,24 @@ pub mod spherical_robot {
             let r = self.r;
 
             let rkkt_0 = m * (r * r) * (q00 * q00 + q10 * q10) + j0;
-            let t_978413 = m * (r * r) * (q00 * q01 + q10 * q11);
-            let rkkt_1 = t_978413;
-            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
-            let rkkt_2 = t_ce77f1;
-            let rkkt_3 = t_978413;
+            let rkkt_1 = m * (r * r) * (q00 * q01 + q10 * q11);
+            let rkkt_2 = m * (r * r) * (q00 * q02 + q10 * q12);
             let rkkt_4 = m * (r * r) * (q01 * q01 + q11 * q11) + j1;
-            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-            let rkkt_5 = t_087900;
-            let rkkt_6 = t_ce77f1;
-            let rkkt_7 = t_087900;
+            let rkkt_5 = m * (r * r) * (q01 * q02 + q11 * q12);
             let rkkt_8 = m * (r * r) * (q02 * q02 + q12 * q12) + j2;
-            let t_0a340b = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
-            let t_79ed33 = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
-            let t_687e3d = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_0a340b = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_5;
+            let t_79ed33 = rkkt_1 * rkkt_5 - rkkt_4 * rkkt_2;
+            let t_687e3d = rkkt_5 * rkkt_2 - rkkt_1 * rkkt_8;
             let t_d86a20 = rkkt_0 * t_0a340b + rkkt_1 * t_687e3d + rkkt_2 * t_79ed33;
             let rkkt_inv_0 = t_0a340b / t_d86a20;
-            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_d86a20;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_5 - rkkt_1 * rkkt_8) / t_d86a20;
             let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_d86a20;
             let rkkt_inv_3 = t_687e3d / t_d86a20;
-            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_d86a20;
-            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_d86a20;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_2) / t_d86a20;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_1 - rkkt_0 * rkkt_5) / t_d86a20;
             let rkkt_inv_6 = t_79ed33 / t_d86a20;
-            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_d86a20;
-            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_d86a20;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_2 - rkkt_0 * rkkt_5) / t_d86a20;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_1) / t_d86a20;
             SVector::from([
                 rkkt_inv_0,
                 rkkt_inv_1,
@@ -622,21 +616,11 @@ pub mod spherical_robot {
             let m = self.m;
             let r = self.r;
 
-            let metric_d0_0 = j0;
-            let metric_dinv0_0 = 1.0 / metric_d0_0;
-            let metric_d1_0 = j1;
-            let metric_dinv1_0 = 1.0 / metric_d1_0;
-            let metric_d2_0 = j2;
-            let metric_dinv2_0 = 1.0 / metric_d2_0;
-            let metric_d3_0 = m;
-            let metric_dinv3_0 = 1.0 / metric_d3_0;
-            let metric_d4_0 = m;
-            let metric_dinv4_0 = 1.0 / metric_d4_0;
-            let ginv_0 = metric_dinv0_0;
-            let ginv2_0 = metric_dinv1_0;
-            let ginv3_0 = metric_dinv2_0;
-            let ginv4_0 = metric_dinv3_0;
-            let ginv5_0 = metric_dinv4_0;
+            let metric_dinv0_0 = 1.0 / j0;
+            let metric_dinv1_0 = 1.0 / j1;
+            let metric_dinv2_0 = 1.0 / j2;
+            let metric_dinv3_0 = 1.0 / m;
+            let metric_dinv4_0 = 1.0 / m;
             let metric_matrix = rows([
                 [j0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, j1, 0.0, 0.0, 0.0],
@@ -707,7 +691,8 @@ pub mod spherical_robot {
             )?;
             let g_udot_y = metric_matrix * udot_y.fixed_rows::<5>(0);
             let c_uy = contraction * kinv_y.fixed_rows::<5>(0);
-            let c_ginv_y = contraction * SVector::from([ginv_0, 0.0, 0.0, 0.0, 0.0]);
+            let c_ginv_y = contraction
+                * SVector::from([metric_dinv0_0, 0.0, 0.0, 0.0, 0.0]);
             let u_c_ginv_y = solve(
                 &kkt_lu,
                 [
@@ -741,7 +726,8 @@ pub mod spherical_robot {
             )?;
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<5>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<5>(0);
-            let c_ginv_y2 = contraction * SVector::from([0.0, ginv2_0, 0.0, 0.0, 0.0]);
+            let c_ginv_y2 = contraction
+                * SVector::from([0.0, metric_dinv1_0, 0.0, 0.0, 0.0]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
                 [
@@ -775,7 +761,8 @@ pub mod spherical_robot {
             )?;
             let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<5>(0);
             let c_uy3 = contraction * kinv_y3.fixed_rows::<5>(0);
-            let c_ginv_y3 = contraction * SVector::from([0.0, 0.0, ginv3_0, 0.0, 0.0]);
+            let c_ginv_y3 = contraction
+                * SVector::from([0.0, 0.0, metric_dinv2_0, 0.0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
                 [
@@ -809,7 +796,8 @@ pub mod spherical_robot {
             )?;
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<5>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<5>(0);
-            let c_ginv_y4 = contraction * SVector::from([0.0, 0.0, 0.0, ginv4_0, 0.0]);
+            let c_ginv_y4 = contraction
+                * SVector::from([0.0, 0.0, 0.0, metric_dinv3_0, 0.0]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
                 [
@@ -843,7 +831,8 @@ pub mod spherical_robot {
             )?;
             let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<5>(0);
             let c_uy5 = contraction * kinv_y5.fixed_rows::<5>(0);
-            let c_ginv_y5 = contraction * SVector::from([0.0, 0.0, 0.0, 0.0, ginv5_0]);
+            let c_ginv_y5 = contraction
+                * SVector::from([0.0, 0.0, 0.0, 0.0, metric_dinv4_0]);
             let u_c_ginv_y5 = solve(
                 &kkt_lu,
                 [
@@ -1291,30 +1280,24 @@ pub mod spherical_robot {
             let d_dy = self.disturbance[4];
 
             let rkkt_0 = m * (r * r) * (q00 * q00 + q10 * q10) + j0;
-            let t_978413 = m * (r * r) * (q00 * q01 + q10 * q11);
-            let rkkt_1 = t_978413;
-            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
-            let rkkt_2 = t_ce77f1;
-            let rkkt_3 = t_978413;
+            let rkkt_1 = m * (r * r) * (q00 * q01 + q10 * q11);
+            let rkkt_2 = m * (r * r) * (q00 * q02 + q10 * q12);
             let rkkt_4 = m * (r * r) * (q01 * q01 + q11 * q11) + j1;
-            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-            let rkkt_5 = t_087900;
-            let rkkt_6 = t_ce77f1;
-            let rkkt_7 = t_087900;
+            let rkkt_5 = m * (r * r) * (q01 * q02 + q11 * q12);
             let rkkt_8 = m * (r * r) * (q02 * q02 + q12 * q12) + j2;
-            let t_65e529 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
-            let t_0b659f = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
-            let t_96ba8e = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_65e529 = rkkt_5 * rkkt_2 - rkkt_1 * rkkt_8;
+            let t_0b659f = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_5;
+            let t_96ba8e = rkkt_1 * rkkt_5 - rkkt_4 * rkkt_2;
             let t_539a97 = rkkt_0 * t_0b659f + rkkt_1 * t_65e529 + rkkt_2 * t_96ba8e;
             let rkkt_inv_0 = t_0b659f / t_539a97;
-            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_539a97;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_5 - rkkt_1 * rkkt_8) / t_539a97;
             let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_539a97;
             let rkkt_inv_3 = t_65e529 / t_539a97;
-            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_539a97;
-            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_539a97;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_2) / t_539a97;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_1 - rkkt_0 * rkkt_5) / t_539a97;
             let rkkt_inv_6 = t_96ba8e / t_539a97;
-            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_539a97;
-            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_539a97;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_2 - rkkt_0 * rkkt_5) / t_539a97;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_1) / t_539a97;
             let t_3212e7 = q10 * w1 - q11 * w0;
             let t_ac2b43 = q11 * w2 - q12 * w1;
             let t_9517ba = q12 * w0 - q10 * w2;
@@ -1804,9 +1787,6 @@ pub mod spherical_robot {
                 + rkkt_inv[5] * t_9e6610;
             let z_projected_2 = rkkt_inv[6] * t_a090dc + rkkt_inv[7] * t_a5310b
                 + rkkt_inv[8] * t_9e6610;
-            let z_p_0 = z_projected_0;
-            let z_p_1 = z_projected_1;
-            let z_p_2 = z_projected_2;
             let z_p_3 = r
                 * (q10 * z_projected_0 + q11 * z_projected_1 + q12 * z_projected_2);
             let z_p_4 = r
@@ -1823,24 +1803,26 @@ pub mod spherical_robot {
             let grad_2 = kx * r
                 * (rkkt_inv[6] * t_4c03b5 + rkkt_inv[7] * t_44a0fb
                     + rkkt_inv[8] * t_e5b2ae);
-            let t_76569b = z_p_2 * (q00 * w1 - q01 * w0) + z_p_1 * (q02 * w0 - q00 * w2)
-                + z_p_0 * (q01 * w2 - q02 * w1);
+            let t_76569b = z_projected_2 * (q00 * w1 - q01 * w0)
+                + z_projected_1 * (q02 * w0 - q00 * w2)
+                + z_projected_0 * (q01 * w2 - q02 * w1);
             let t_c0245c = kx * y + m * r * t_76569b;
-            let t_57d6dd = -(z_p_2 * (q10 * w1 - q11 * w0)
-                + z_p_1 * (q12 * w0 - q10 * w2) + z_p_0 * (q11 * w2 - q12 * w1));
+            let t_57d6dd = -(z_projected_2 * (q10 * w1 - q11 * w0)
+                + z_projected_1 * (q12 * w0 - q10 * w2)
+                + z_projected_0 * (q11 * w2 - q12 * w1));
             let t_084c7b = kx * x + m * r * t_57d6dd;
             let t_6ec9a6 = r * (q10 * t_084c7b - q00 * t_c0245c)
                 - 0.5
-                    * (j0 * (z_p_2 * w1 - z_p_1 * w2)
-                        + (z_p_2 * w1 + z_p_1 * w2) * (j2 - j1));
+                    * (j0 * (z_projected_2 * w1 - z_projected_1 * w2)
+                        + (z_projected_2 * w1 + z_projected_1 * w2) * (j2 - j1));
             let t_acd20d = r * (q11 * t_084c7b - q01 * t_c0245c)
                 - 0.5
-                    * ((j0 - j2) * (z_p_2 * w0 + z_p_0 * w2)
-                        + j1 * (z_p_0 * w2 - z_p_2 * w0));
+                    * ((j0 - j2) * (z_projected_2 * w0 + z_projected_0 * w2)
+                        + j1 * (z_projected_0 * w2 - z_projected_2 * w0));
             let t_974405 = r * (q12 * t_084c7b - q02 * t_c0245c)
                 - 0.5
-                    * ((z_p_1 * w0 + z_p_0 * w1) * (j1 - j0)
-                        + j2 * (z_p_1 * w0 - z_p_0 * w1));
+                    * ((z_projected_1 * w0 + z_projected_0 * w1) * (j1 - j0)
+                        + j2 * (z_projected_1 * w0 - z_projected_0 * w1));
             let zdot_0 = rkkt_inv[0] * t_6ec9a6 + rkkt_inv[1] * t_acd20d
                 + rkkt_inv[2] * t_974405;
             let zdot_1 = rkkt_inv[3] * t_6ec9a6 + rkkt_inv[4] * t_acd20d
@@ -1849,9 +1831,9 @@ pub mod spherical_robot {
                 + rkkt_inv[8] * t_974405;
 
             let gamma_2 = SVector::from([
-                -(j0 * (kd * w0 + grad_0 * kp + z_p_0 * ki)),
-                -(j1 * (kd * w1 + grad_1 * kp + z_p_1 * ki)),
-                -(j2 * (kd * w2 + grad_2 * kp + z_p_2 * ki)),
+                -(j0 * (kd * w0 + grad_0 * kp + z_projected_0 * ki)),
+                -(j1 * (kd * w1 + grad_1 * kp + z_projected_1 * ki)),
+                -(j2 * (kd * w2 + grad_2 * kp + z_projected_2 * ki)),
                 -(m
                     * (kp * r * (q10 * grad_0 + q11 * grad_1 + q12 * grad_2) + kd * dx
                         + z_p_3 * ki)),
@@ -1860,9 +1842,9 @@ pub mod spherical_robot {
                         + z_p_4 * ki)),
             ]);
             let z_next = SVector::from([
-                zdot_0 * period + z_p_0,
-                zdot_1 * period + z_p_1,
-                zdot_2 * period + z_p_2,
+                zdot_0 * period + z_projected_0,
+                zdot_1 * period + z_projected_1,
+                zdot_2 * period + z_projected_2,
                 r * period * (q10 * zdot_0 + q11 * zdot_1 + q12 * zdot_2 - t_57d6dd)
                     + z_p_3,
                 r * period * -(q00 * zdot_0 + q01 * zdot_1 + q02 * zdot_2 + t_76569b)

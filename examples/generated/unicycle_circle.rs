@@ -822,7 +822,6 @@ pub mod unicycle_circle {
             let t_8f53b9 = z_dx * s_theta - z_dy * c_theta;
             let z_p_0 = z_dx - s_theta * t_8f53b9;
             let z_p_1 = z_dy + c_theta * t_8f53b9;
-            let z_p_2 = z_dtheta;
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
             let t_325242 = s_theta * (x - radius * c_1dfd12)
                 - c_theta * (y - radius * s_8a265d);
@@ -841,12 +840,12 @@ pub mod unicycle_circle {
                 m * (c_theta * t_1b3837 - t_1f8fbe)
                     - (kp * (y + c_theta * t_325242 - radius * s_8a265d)
                         + z_p_1 * ki * m),
-                -(kd * j * (dtheta - rate) + (z_p_2 * ki * j + kp * s_ac1f5e)),
+                -(kd * j * (dtheta - rate) + (z_dtheta * ki * j + kp * s_ac1f5e)),
             ]);
             let z_next = SVector::from([
                 period * ((x - radius * c_1dfd12) * inv_m - s_theta * t_9f146a) + z_p_0,
                 period * ((y - radius * s_8a265d) * inv_m + c_theta * t_9f146a) + z_p_1,
-                period * s_ac1f5e / j + z_p_2,
+                period * s_ac1f5e / j + z_dtheta,
             ]);
             (gamma_2, z_next)
         }

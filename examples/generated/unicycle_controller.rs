@@ -454,19 +454,18 @@ pub mod unicycle_controller {
             let t_8f53b9 = z_dx * s_theta - z_dy * c_theta;
             let z_p_0 = z_dx - s_theta * t_8f53b9;
             let z_p_1 = z_dy + c_theta * t_8f53b9;
-            let z_p_2 = z_dtheta;
             let t_869ca7 = x * s_theta - y * c_theta;
             let t_c52061 = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
                 + t_869ca7 * inv_m;
             let gamma_2 = SVector::from([
                 -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + z_p_0 * ki)),
                 -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + z_p_1 * ki)),
-                -(j * (kd * dtheta + z_p_2 * ki) + kp * s_theta),
+                -(j * (kd * dtheta + z_dtheta * ki) + kp * s_theta),
             ]);
             let z_next = SVector::from([
                 period * (x * inv_m - s_theta * t_c52061) + z_p_0,
                 period * (y * inv_m + c_theta * t_c52061) + z_p_1,
-                period * s_theta / j + z_p_2,
+                period * s_theta / j + z_dtheta,
             ]);
             (gamma_2, z_next)
         }

@@ -63,6 +63,16 @@ fn const_expr(r: Rational) -> (Expr, Prec) {
     (float_expr(x), p)
 }
 
+/// What a value is printed as, for binding it under another name (see [`Printer::name_of`]).
+pub enum Named {
+    /// A temporary bound under a hashed name and not yet emitted: it can take another name.
+    Hashed(usize),
+    /// A name (or an entry of one) already: read it as this input reference.
+    As(InputRef),
+    /// An expression.
+    Expression,
+}
+
 /// The temporaries of one program and how each is printed.
 pub struct Printer<'a> {
     pub prog: &'a Program,
@@ -114,6 +124,30 @@ impl<'a> Printer<'a> {
             exprs: RefCell::new(Vec::new()),
             spliced: Spliced::default(),
             target,
+        }
+    }
+
+    /// What `o` prints as: a renamable temporary, an existing name, or an expression.
+    pub fn name_of(&self, o: &Operand) -> Named {
+        match o {
+            Operand::Temp(i) => match &self.bound[*i] {
+                Some(name) if name.starts_with("t_") && !self.emitted[*i] => Named::Hashed(*i),
+                Some(name) => Named::As(InputRef::ComputedLocal(name.clone())),
+                None => Named::Expression,
+            },
+            Operand::Input(k) => match &self.inputs[*k] {
+                InputRef::Computed(j) => self.name_of(&self.prog.outputs[*j]),
+                other => Named::As(other.clone()),
+            },
+            Operand::Const(_) => Named::Expression,
+        }
+    }
+
+    /// The `let` name of `o` when it is a bound temporary.
+    pub fn bound_name(&self, o: &Operand) -> Option<&str> {
+        match o {
+            Operand::Temp(i) => self.bound[*i].as_deref(),
+            _ => None,
         }
     }
 

@@ -114,3 +114,47 @@ fn a_system_named_like_a_type_the_code_uses_is_a_clear_error() {
     );
     assert!(text.contains("s.nhpid:1:8"), "{text}");
 }
+
+/// Sums read in the order of the names they hold (`q`, `v`, `z`, parameters, gains), not in
+/// the content order the common-subexpression elimination keys on.
+#[test]
+fn sum_terms_print_in_reading_order() {
+    let d = generate(&spec("diffdrive.nhpid"), "d");
+    for sum in [
+        "m * (dx * dx + dy * dy)",
+        "m * (kd * dx + ki * z_dx)",
+        "p_dstar_d_v[0] * dx + p_dstar_d_v[1] * dy",
+    ] {
+        assert!(d.contains(sum), "no `{sum}`");
+    }
+    assert!(!d.contains("dy * dy + dx * dx"));
+}
+
+/// A value bound only for its repeated use takes the name of the auxiliary it is, and an
+/// auxiliary equal to an input is read as that input: no `let a = b;` copies.
+#[test]
+fn no_identity_copies() {
+    for (label, src) in [
+        ("diffdrive", spec("diffdrive.nhpid")),
+        ("ntrailer_3", nhpid_spec::ntrailer::spec(3)),
+    ] {
+        let code = generate(&src, label);
+        for line in code.lines() {
+            let Some(rest) = line.trim().strip_prefix("let ") else {
+                continue;
+            };
+            let Some((name, value)) = rest.strip_suffix(';').and_then(|r| r.split_once(" = "))
+            else {
+                continue;
+            };
+            let copy = value.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                && value.starts_with(|c: char| c.is_ascii_alphabetic())
+                && !["h", "t"].contains(&value);
+            assert!(
+                !copy || name.starts_with('_'),
+                "{label}: identity copy `{}`",
+                line.trim()
+            );
+        }
+    }
+}

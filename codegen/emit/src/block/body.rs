@@ -7,7 +7,7 @@
 use super::collect::callee_of;
 use super::naming::Naming;
 use super::{blank, comment, param_name};
-use crate::expr::{Printer, ident, tree};
+use crate::expr::{Named, Printer, ident, tree};
 use crate::target::Target;
 use nhpid_model::{Block, BlockKind, FactorId, MatrixId, Model, Output, Step};
 use nhpid_sym::{HashMap, Id, Operand};
@@ -144,16 +144,33 @@ impl<'p, 'a> Body<'p, 'a> {
         .0
     }
 
-    /// Computed auxiliaries read more than once get their `let` where the step is.
+    /// Computed auxiliaries read more than once get their `let` where the step is, and never
+    /// as a copy of another name (`let gamma_0 = t_bd1540;`): a value that is only bound for
+    /// its repeated use takes the auxiliary's name instead of a hashed one, and an auxiliary that
+    /// is an input or an already named value is read as that name.
     fn compute(&mut self, targets: &[Id], naming: &Naming) {
         for t in targets {
-            if let Some((name, output)) = naming.computed.get(t) {
-                let o = self.printer.prog.outputs[*output];
-                self.printer.emit_needed(&[o], &mut self.statements);
-                let (e, _) = self.printer.operand(&o);
-                let id = ident(name);
-                self.statements.push(quote!(let #id = #e;));
+            let Some((name, output)) = naming.computed.get(t) else {
+                continue;
+            };
+            let o = self.printer.prog.outputs[*output];
+            let slot = self.slot[t];
+            match self.printer.name_of(&o) {
+                Named::Hashed(i) => self.printer.bound[i] = Some(name.clone()),
+                Named::As(source) => {
+                    self.printer.emit_needed(&[o], &mut self.statements);
+                    self.printer.inputs[slot] = source;
+                    continue;
+                }
+                Named::Expression => {}
             }
+            self.printer.emit_needed(&[o], &mut self.statements);
+            if self.printer.bound_name(&o) == Some(name.as_str()) {
+                continue; // its own `let` is the auxiliary's
+            }
+            let (e, _) = self.printer.operand(&o);
+            let id = ident(name);
+            self.statements.push(quote!(let #id = #e;));
         }
     }
 
