@@ -613,14 +613,14 @@ pub mod diff_drive {
             let j = self.j;
 
             // The control `γ`: the `pid` block.
-            let gamma_2 = self.pid(q, v, z);
+            let gamma = self.pid(q, v, z);
             let (s_theta, c_theta) = theta.sin_cos();
             let v_2 = 1.0 + 0.5 * (x * x + y * y) - c_theta;
             let kinetic = 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta));
-            let gamma_3 = SVector::from([gamma_2[0], gamma_2[1], gamma_2[2]]);
+            let gamma_2 = SVector::from([gamma[0], gamma[1], gamma[2]]);
             let av = SVector::from([dx * s_theta - dy * c_theta]);
             let az = SVector::from([z_dx * s_theta - z_dy * c_theta]);
-            (v_2, kinetic, gamma_3, av, az)
+            (v_2, kinetic, gamma_2, av, az)
         }
 
         /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
@@ -707,14 +707,14 @@ pub mod diff_drive {
                 "actuation KKT",
             )?;
 
-            let u_2 = SVector::from([
+            let u = SVector::from([
                 (actuation_y[2] * b + actuation_y[0] * c_theta
                     + actuation_y[1] * s_theta) * inv_r,
                 (actuation_y[0] * c_theta + actuation_y[1] * s_theta
                     - actuation_y[2] * b) * inv_r,
             ]);
-            finite("actuation", &[u_2.as_slice()])?;
-            Ok(u_2)
+            finite("actuation", &[u.as_slice()])?;
+            Ok(u)
         }
 
         /// One sample of the sampled-data controller: `z_p = P_D z` at the measured `q`, `γ = PID(q, v, z_p)`, the actuator commands, and `z_next = z_p + h·ż(q, v, z_p)` (explicit Euler).
@@ -781,8 +781,8 @@ pub mod diff_drive {
 
             let t_c52061 = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
                 + t_869ca7 * inv_m;
-            let gamma_3 = SVector::from([gamma_0, gamma_1, gamma_2]);
-            let u_2 = SVector::from([
+            let gamma = SVector::from([gamma_0, gamma_1, gamma_2]);
+            let u = SVector::from([
                 (actuation_y[2] * b + actuation_y[0] * c_theta
                     + actuation_y[1] * s_theta) * inv_r,
                 (actuation_y[0] * c_theta + actuation_y[1] * s_theta
@@ -795,9 +795,9 @@ pub mod diff_drive {
             ]);
             finite(
                 "controller_step",
-                &[gamma_3.as_slice(), u_2.as_slice(), z_next.as_slice()],
+                &[gamma.as_slice(), u.as_slice(), z_next.as_slice()],
             )?;
-            Ok((gamma_3, u_2, z_next))
+            Ok((gamma, u, z_next))
         }
     }
 

@@ -466,14 +466,14 @@ pub mod diff_drive_controller {
                 "actuation KKT",
             )?;
 
-            let u_2 = SVector::from([
+            let u = SVector::from([
                 (actuation_y[2] * b + actuation_y[0] * c_theta
                     + actuation_y[1] * s_theta) * inv_r,
                 (actuation_y[0] * c_theta + actuation_y[1] * s_theta
                     - actuation_y[2] * b) * inv_r,
             ]);
-            finite("actuation", &[u_2.as_slice()])?;
-            Ok(u_2)
+            finite("actuation", &[u.as_slice()])?;
+            Ok(u)
         }
 
         /// The Morse (error) function `V(q)`.
@@ -554,8 +554,8 @@ pub mod diff_drive_controller {
 
             let t_c52061 = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
                 + t_869ca7 * inv_m;
-            let gamma_3 = SVector::from([gamma_0, gamma_1, gamma_2]);
-            let u_2 = SVector::from([
+            let gamma = SVector::from([gamma_0, gamma_1, gamma_2]);
+            let u = SVector::from([
                 (actuation_y[2] * b + actuation_y[0] * c_theta
                     + actuation_y[1] * s_theta) * inv_r,
                 (actuation_y[0] * c_theta + actuation_y[1] * s_theta
@@ -568,9 +568,9 @@ pub mod diff_drive_controller {
             ]);
             finite(
                 "controller_step",
-                &[gamma_3.as_slice(), u_2.as_slice(), z_next.as_slice()],
+                &[gamma.as_slice(), u.as_slice(), z_next.as_slice()],
             )?;
-            Ok((gamma_3, u_2, z_next))
+            Ok((gamma, u, z_next))
         }
     }
 

@@ -491,7 +491,7 @@ pub mod diff_drive_wheels_controller {
             let t_411db9 = m + 2.0 * iw * (c_theta * c_theta) / (r * r);
             let t_ddcd32 = m
                 + iw * (2.0 / (r * r) - 2.0 * (c_theta * c_theta) / (r * r));
-            let gamma_2 = SVector::from([
+            let gamma = SVector::from([
                 -(kd * (dx * t_411db9 + 2.0 * iw * dy * s_theta * c_theta / (r * r))
                     + ki
                         * (z_dx * t_411db9
@@ -509,8 +509,8 @@ pub mod diff_drive_wheels_controller {
                 -((kd * dtheta + ki * z_dtheta + grad_1 * kp)
                     * (j + 2.0 * iw * (b * b) / (r * r))),
             ]);
-            finite("pid", &[gamma_2.as_slice()])?;
-            Ok(gamma_2)
+            finite("pid", &[gamma.as_slice()])?;
+            Ok(gamma)
         }
 
         /// The actuator commands `u` for a control covector `γ`: `P_{D*}(Σ u_i b_i) = P_{D*} γ`, exactly with minimum `|u|` when the inputs span `D*`, otherwise the least-squares `u` in the metric's norm on `D*`.
@@ -554,14 +554,14 @@ pub mod diff_drive_wheels_controller {
                 "actuation KKT",
             )?;
 
-            let u_2 = SVector::from([
+            let u = SVector::from([
                 (actuation_y[2] * b + actuation_y[0] * c_theta
                     + actuation_y[1] * s_theta) * inv_r,
                 (actuation_y[0] * c_theta + actuation_y[1] * s_theta
                     - actuation_y[2] * b) * inv_r,
             ]);
-            finite("actuation", &[u_2.as_slice()])?;
-            Ok(u_2)
+            finite("actuation", &[u.as_slice()])?;
+            Ok(u)
         }
 
         /// The Morse (error) function `V(q)`.
@@ -685,8 +685,8 @@ pub mod diff_drive_wheels_controller {
                 "actuation KKT",
             )?;
 
-            let gamma_3 = SVector::from([gamma_0, gamma_1, gamma_2]);
-            let u_2 = SVector::from([
+            let gamma = SVector::from([gamma_0, gamma_1, gamma_2]);
+            let u = SVector::from([
                 (actuation_y[2] * b + actuation_y[0] * c_theta
                     + actuation_y[1] * s_theta) * inv_r,
                 (actuation_y[0] * c_theta + actuation_y[1] * s_theta
@@ -699,9 +699,9 @@ pub mod diff_drive_wheels_controller {
             ]);
             finite(
                 "controller_step",
-                &[gamma_3.as_slice(), u_2.as_slice(), z_next.as_slice()],
+                &[gamma.as_slice(), u.as_slice(), z_next.as_slice()],
             )?;
-            Ok((gamma_3, u_2, z_next))
+            Ok((gamma, u, z_next))
         }
     }
 

@@ -821,7 +821,7 @@ pub mod ntrailer1 {
 
             let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
             let t_6154fb = m * (d * d) + j;
-            let gamma_2 = SVector::from([
+            let gamma = SVector::from([
                 -(m
                     * (kd * (2.0 * dx + d * dth1 * s_th1)
                         + ki * (2.0 * z_dx + d * z_dth1 * s_th1)
@@ -837,8 +837,8 @@ pub mod ntrailer1 {
                         * (d * m * (c_th0 * s_th1 - s_th0 * c_th1)
                             + t_84471c * t_6154fb * inv_d)),
             ]);
-            finite("pid", &[gamma_2.as_slice()])?;
-            Ok(gamma_2)
+            finite("pid", &[gamma.as_slice()])?;
+            Ok(gamma)
         }
 
         /// The integral-error dynamics `G∇_v z = P_{D*} dV − (∇_v P_{D*⊥}) G z` (eq. `interrorcons`), keeping `z` in D.
@@ -1323,7 +1323,7 @@ pub mod ntrailer1 {
             let j = self.j;
 
             // The control `γ`: the `pid` block.
-            let gamma_2 = self.pid(q, v, z)?;
+            let gamma = self.pid(q, v, z)?;
 
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
@@ -1334,12 +1334,7 @@ pub mod ntrailer1 {
                     + m
                         * (dx * (2.0 * dx + d * dth1 * s_th1)
                             + dy * (2.0 * dy - d * dth1 * c_th1)) + j * (dth0 * dth0));
-            let gamma_3 = SVector::from([
-                gamma_2[0],
-                gamma_2[1],
-                gamma_2[2],
-                gamma_2[3],
-            ]);
+            let gamma_2 = SVector::from([gamma[0], gamma[1], gamma[2], gamma[3]]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
                 dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
@@ -1350,9 +1345,9 @@ pub mod ntrailer1 {
             ]);
             finite(
                 "observe",
-                &[&[v_2], &[kinetic], gamma_3.as_slice(), av.as_slice(), az.as_slice()],
+                &[&[v_2], &[kinetic], gamma_2.as_slice(), av.as_slice(), az.as_slice()],
             )?;
-            Ok((v_2, kinetic, gamma_3, av, az))
+            Ok((v_2, kinetic, gamma_2, av, az))
         }
 
         /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
@@ -1509,7 +1504,7 @@ pub mod ntrailer1 {
 
             let t_2fec57 = zdot_0 * c_th0 - dth0 * s_th0 * t_82095b;
             let t_4533c4 = dth0 * c_th0 * t_82095b + zdot_0 * s_th0;
-            let gamma_2 = SVector::from([
+            let gamma = SVector::from([
                 -(m
                     * (kd * (2.0 * dx + d * dth1 * s_th1)
                         + grad_0 * kp * (2.0 * c_th0 + s_th1 * t_84471c)
@@ -1532,8 +1527,8 @@ pub mod ntrailer1 {
                 period * (c_th1 * t_4533c4 - (dth1 * t_19f6b8 + s_th1 * t_2fec57))
                     * inv_d + z_p_3,
             ]);
-            finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
-            Ok((gamma_2, z_next))
+            finite("controller_step", &[gamma.as_slice(), z_next.as_slice()])?;
+            Ok((gamma, z_next))
         }
     }
 

@@ -2064,7 +2064,7 @@ pub mod ntrailer3 {
             let gz4_0 = j * z_dth2 + d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2);
             let gz5_0 = j * z_dth3 + d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3);
 
-            let gamma_2 = SVector::from([
+            let gamma = SVector::from([
                 -(adjp0x_grad_0 * kp + adjp0x_v_0 * kd + adjp0x_z_0 * ki),
                 -(adjp0y_grad_0 * kp + adjp0y_v_0 * kd + adjp0y_z_0 * ki),
                 -(ggrad2_0 * kp + gv2_0 * kd + gz2_0 * ki),
@@ -2072,8 +2072,8 @@ pub mod ntrailer3 {
                 -(ggrad4_0 * kp + gv4_0 * kd + gz4_0 * ki),
                 -(ggrad5_0 * kp + gv5_0 * kd + gz5_0 * ki),
             ]);
-            finite("pid", &[gamma_2.as_slice()])?;
-            Ok(gamma_2)
+            finite("pid", &[gamma.as_slice()])?;
+            Ok(gamma)
         }
 
         /// The integral-error dynamics `G∇_v z = P_{D*} dV − (∇_v P_{D*⊥}) G z` (eq. `interrorcons`), keeping `z` in D.
@@ -3246,7 +3246,7 @@ pub mod ntrailer3 {
             let j = self.j;
 
             // The control `γ`: the `pid` block.
-            let gamma_2 = self.pid(q, v, z)?;
+            let gamma = self.pid(q, v, z)?;
 
             let (s_th3, c_th3) = th3.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
@@ -3286,13 +3286,13 @@ pub mod ntrailer3 {
                             * (d * (dx * s_th3 - dy * c_th3)
                                 + d * d * (dth1 * t_0cb26f + dth2 * t_77c205))
                             + dth3 * (m * (d * d) + j)) + j * (dth0 * dth0));
-            let gamma_3 = SVector::from([
-                gamma_2[0],
-                gamma_2[1],
-                gamma_2[2],
-                gamma_2[3],
-                gamma_2[4],
-                gamma_2[5],
+            let gamma_2 = SVector::from([
+                gamma[0],
+                gamma[1],
+                gamma[2],
+                gamma[3],
+                gamma[4],
+                gamma[5],
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
@@ -3312,9 +3312,9 @@ pub mod ntrailer3 {
             ]);
             finite(
                 "observe",
-                &[&[v_2], &[kinetic], gamma_3.as_slice(), av.as_slice(), az.as_slice()],
+                &[&[v_2], &[kinetic], gamma_2.as_slice(), av.as_slice(), az.as_slice()],
             )?;
-            Ok((v_2, kinetic, gamma_3, av, az))
+            Ok((v_2, kinetic, gamma_2, av, az))
         }
 
         /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
@@ -3737,7 +3737,7 @@ pub mod ntrailer3 {
                 - (rkkt_ldl[0] * t_a52d1e + rkkt_ldl[6] * rkkt_ldl[1] * zdot_fwd_3);
             let zdot_2 = rkkt_ldl[5] * s_th0;
 
-            let gamma_2 = SVector::from([
+            let gamma = SVector::from([
                 -(adjp0x_grad_0 * kp + adjp0x_v_0 * kd + adjp0x_zp_0 * ki),
                 -(adjp0y_grad_0 * kp + adjp0y_v_0 * kd + adjp0y_zp_0 * ki),
                 -(ggrad2_0 * kp + gv2_0 * kd + gzp2_0 * ki),
@@ -3756,8 +3756,8 @@ pub mod ntrailer3 {
                 period * (edx_dth3_0 * zdot_0 + edy_dth3_0 * t_a52d1e + zdot_dth3_0)
                     + z_p_5,
             ]);
-            finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
-            Ok((gamma_2, z_next))
+            finite("controller_step", &[gamma.as_slice(), z_next.as_slice()])?;
+            Ok((gamma, z_next))
         }
     }
 

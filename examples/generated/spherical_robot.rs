@@ -1121,7 +1121,7 @@ pub mod spherical_robot {
                 * (rkkt_inv[6] * t_4c03b5 + rkkt_inv[7] * t_44a0fb
                     + rkkt_inv[8] * t_e5b2ae);
 
-            let gamma_2 = SVector::from([
+            let gamma = SVector::from([
                 -(j0 * (kd * w0 + ki * z_w0 + grad_0 * kp)),
                 -(j1 * (kd * w1 + ki * z_w1 + grad_1 * kp)),
                 -(j2 * (kd * w2 + ki * z_w2 + grad_2 * kp)),
@@ -1132,8 +1132,8 @@ pub mod spherical_robot {
                     * (kp * r * -(q00 * grad_0 + q01 * grad_1 + q02 * grad_2) + kd * dy
                         + ki * z_dy)),
             ]);
-            finite("pid", &[gamma_2.as_slice()])?;
-            Ok(gamma_2)
+            finite("pid", &[gamma.as_slice()])?;
+            Ok(gamma)
         }
 
         /// The integral-error dynamics `G∇_v z = P_{D*} dV − (∇_v P_{D*⊥}) G z` (eq. `interrorcons`), keeping `z` in D.
@@ -1631,18 +1631,18 @@ pub mod spherical_robot {
             let kx = self.kx;
 
             // The control `γ`: the `pid` block.
-            let gamma_2 = self.pid(q, v, z)?;
+            let gamma = self.pid(q, v, z)?;
 
             let v_2 = 0.5 * kx * (x * x + y * y);
             let kinetic = 0.5
                 * (j0 * (w0 * w0) + j1 * (w1 * w1) + j2 * (w2 * w2)
                     + m * (dx * dx + dy * dy));
-            let gamma_3 = SVector::from([
-                gamma_2[0],
-                gamma_2[1],
-                gamma_2[2],
-                gamma_2[3],
-                gamma_2[4],
+            let gamma_2 = SVector::from([
+                gamma[0],
+                gamma[1],
+                gamma[2],
+                gamma[3],
+                gamma[4],
             ]);
             let av = SVector::from([
                 r * -(q10 * w0 + q11 * w1 + q12 * w2) + dx,
@@ -1654,9 +1654,9 @@ pub mod spherical_robot {
             ]);
             finite(
                 "observe",
-                &[&[v_2], &[kinetic], gamma_3.as_slice(), av.as_slice(), az.as_slice()],
+                &[&[v_2], &[kinetic], gamma_2.as_slice(), av.as_slice(), az.as_slice()],
             )?;
-            Ok((v_2, kinetic, gamma_3, av, az))
+            Ok((v_2, kinetic, gamma_2, av, az))
         }
 
         /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
@@ -1830,7 +1830,7 @@ pub mod spherical_robot {
             let zdot_2 = rkkt_inv[6] * t_6ec9a6 + rkkt_inv[7] * t_acd20d
                 + rkkt_inv[8] * t_974405;
 
-            let gamma_2 = SVector::from([
+            let gamma = SVector::from([
                 -(j0 * (kd * w0 + grad_0 * kp + z_projected_0 * ki)),
                 -(j1 * (kd * w1 + grad_1 * kp + z_projected_1 * ki)),
                 -(j2 * (kd * w2 + grad_2 * kp + z_projected_2 * ki)),
@@ -1850,8 +1850,8 @@ pub mod spherical_robot {
                 r * period * -(q00 * zdot_0 + q01 * zdot_1 + q02 * zdot_2 + t_76569b)
                     + z_p_4,
             ]);
-            finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
-            Ok((gamma_2, z_next))
+            finite("controller_step", &[gamma.as_slice(), z_next.as_slice()])?;
+            Ok((gamma, z_next))
         }
     }
 

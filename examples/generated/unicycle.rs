@@ -597,14 +597,14 @@ pub mod unicycle {
             let j = self.j;
 
             // The control `γ`: the `pid` block.
-            let gamma_2 = self.pid(q, v, z);
+            let gamma = self.pid(q, v, z);
             let (s_theta, c_theta) = theta.sin_cos();
             let v_2 = 1.0 + 0.5 * (x * x + y * y) - c_theta;
             let kinetic = 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta));
-            let gamma_3 = SVector::from([gamma_2[0], gamma_2[1], gamma_2[2]]);
+            let gamma_2 = SVector::from([gamma[0], gamma[1], gamma[2]]);
             let av = SVector::from([dx * s_theta - dy * c_theta]);
             let az = SVector::from([z_dx * s_theta - z_dy * c_theta]);
-            (v_2, kinetic, gamma_3, av, az)
+            (v_2, kinetic, gamma_2, av, az)
         }
 
         /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
@@ -678,7 +678,7 @@ pub mod unicycle {
             let t_869ca7 = x * s_theta - y * c_theta;
             let t_c52061 = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
                 + t_869ca7 * inv_m;
-            let gamma_2 = SVector::from([
+            let gamma = SVector::from([
                 -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + z_p_0 * ki)),
                 -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + z_p_1 * ki)),
                 -(j * (kd * dtheta + z_dtheta * ki) + kp * s_theta),
@@ -688,7 +688,7 @@ pub mod unicycle {
                 period * (y * inv_m + c_theta * t_c52061) + z_p_1,
                 period * s_theta / j + z_dtheta,
             ]);
-            (gamma_2, z_next)
+            (gamma, z_next)
         }
     }
 

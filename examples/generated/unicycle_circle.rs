@@ -736,7 +736,7 @@ pub mod unicycle_circle {
             let time = t;
 
             // The control `γ`: the `pid` block.
-            let gamma_2 = self.pid(q, v, z, t);
+            let gamma = self.pid(q, v, z, t);
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
             let t_134469 = y - radius * s_8a265d;
             let t_857ca4 = x - radius * c_1dfd12;
@@ -744,10 +744,10 @@ pub mod unicycle_circle {
             let (s_theta, c_theta) = theta.sin_cos();
             let v_2 = 1.0 + 0.5 * (t_134469 * t_134469 + t_857ca4 * t_857ca4) - c_3944cf;
             let kinetic = 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta));
-            let gamma_3 = SVector::from([gamma_2[0], gamma_2[1], gamma_2[2]]);
+            let gamma_2 = SVector::from([gamma[0], gamma[1], gamma[2]]);
             let av = SVector::from([dx * s_theta - dy * c_theta]);
             let az = SVector::from([z_dx * s_theta - z_dy * c_theta]);
-            (v_2, kinetic, gamma_3, av, az)
+            (v_2, kinetic, gamma_2, av, az)
         }
 
         /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
@@ -833,7 +833,7 @@ pub mod unicycle_circle {
             let s_ac1f5e = (theta - (1.5707963267948966 + rate * time)).sin();
             let t_9f146a = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
                 + t_325242 * inv_m;
-            let gamma_2 = SVector::from([
+            let gamma = SVector::from([
                 m * -(s_theta * t_1b3837 + t_b27bd8 + t_9fb8f5)
                     - (kp * (x - (radius * c_1dfd12 + s_theta * t_325242))
                         + z_p_0 * ki * m),
@@ -847,7 +847,7 @@ pub mod unicycle_circle {
                 period * ((y - radius * s_8a265d) * inv_m + c_theta * t_9f146a) + z_p_1,
                 period * s_ac1f5e / j + z_dtheta,
             ]);
-            (gamma_2, z_next)
+            (gamma, z_next)
         }
 
         /// The reference motion of a tracking system: the configuration `g_r(t)` (in the state's layout) and its body velocity `ζ_r = g_r⁻¹ ġ_r`, derived in `t` by the symbolic core.

@@ -457,7 +457,7 @@ pub mod unicycle_controller {
             let t_869ca7 = x * s_theta - y * c_theta;
             let t_c52061 = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
                 + t_869ca7 * inv_m;
-            let gamma_2 = SVector::from([
+            let gamma = SVector::from([
                 -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + z_p_0 * ki)),
                 -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + z_p_1 * ki)),
                 -(j * (kd * dtheta + z_dtheta * ki) + kp * s_theta),
@@ -467,7 +467,7 @@ pub mod unicycle_controller {
                 period * (y * inv_m + c_theta * t_c52061) + z_p_1,
                 period * s_theta / j + z_dtheta,
             ]);
-            (gamma_2, z_next)
+            (gamma, z_next)
         }
     }
 

@@ -158,3 +158,14 @@ fn no_identity_copies() {
         }
     }
 }
+
+/// A method's locals may take another method's parameter names: `controller_step` and `pid`
+/// return their control as `gamma` and the actuation as `u`, not `gamma_2` or `u_2` (a counter
+/// suffix that reads like a component index).
+#[test]
+fn outputs_keep_their_names_where_only_other_methods_use_them() {
+    let d = generate(&spec("diffdrive.nhpid"), "d");
+    assert!(d.contains("let gamma = SVector::from([gamma_0, gamma_1, gamma_2]);"));
+    assert!(d.contains("Ok((gamma, u, z_next))"), "controller_step");
+    assert!(!d.contains("gamma_3") && !d.contains("u_2"));
+}

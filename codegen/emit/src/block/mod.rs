@@ -50,11 +50,23 @@ pub struct BlockCode {
     pub solve: SolveCost,
 }
 
-/// Parameter names of the generated methods (and helper functions), reserved in every body.
+/// Parameter names of the generated methods (and helper functions), reserved for the inputs'
+/// locals of every method.
 pub const RESERVED: &[&str] = &[
     "q", "v", "z", "gamma", "c", "h", "u", "lu", "solve", "finite", "fixed", "rows", "SMatrix",
     "SVector", "stumpff",
 ];
+
+/// The names one method body cannot bind: the functions and types every method may call, and
+/// its own parameters. Another method's parameter name is free, so `controller_step` returns
+/// its `gamma` as `gamma`, not `gamma_2`.
+pub fn reserved_in(block: &Block) -> Vec<&'static str> {
+    let mut names = vec![
+        "lu", "solve", "finite", "fixed", "rows", "SMatrix", "SVector", "stumpff",
+    ];
+    names.extend(block.inputs.iter().filter_map(|&g| param_name(g)));
+    names
+}
 
 /// Doc attributes, one per line.
 pub fn doc_lines(lines: &[String]) -> TokenStream {

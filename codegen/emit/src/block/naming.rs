@@ -6,7 +6,7 @@
 //! outputs), so the same block always gets the same names.
 
 use super::collect::{Collected, Source, callee_of};
-use crate::block::RESERVED;
+use crate::block::reserved_in;
 use crate::expr::{InputRef, ident};
 use crate::layout::SystemNames;
 use crate::names::{Scope, snake_case};
@@ -40,7 +40,7 @@ impl Naming {
         block: &Block,
         collected: &Collected<'_>,
     ) -> Naming {
-        let mut scope = Scope::new(RESERVED);
+        let mut scope = Scope::new(&reserved_in(block));
         let mut refs = Vec::with_capacity(collected.inputs.len());
         let mut bindings = Vec::new();
         let mut group_used: HashMap<InputGroup, bool> = HashMap::default();
