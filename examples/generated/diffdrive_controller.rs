@@ -9,8 +9,12 @@
 pub mod diff_drive_controller {
     use nalgebra::{Const, DimMin, linalg::LU};
 
-    #[allow(unused_imports)]
-    use nalgebra::{ComplexField, SMatrix, SVector};
+    #[allow(
+        unused_imports,
+        reason = "the float methods (`sqrt`, `sin`, …) are `ComplexField`'s (libm) in a `no_std` build; with `std` they resolve to the inherent ones first"
+    )]
+    use nalgebra::ComplexField;
+    use nalgebra::{SMatrix, SVector};
 
     /// Relative pivot size below which a factorised matrix counts as singular.
     const PIVOT_TOLERANCE: f64 = 1e-13;
@@ -575,13 +579,11 @@ pub mod diff_drive_controller {
     }
 
     /// A matrix from its rows (reads like the matrix it builds).
-    #[allow(dead_code)]
     fn rows<const R: usize, const C: usize>(rows: [[f64; C]; R]) -> SMatrix<f64, R, C> {
         SMatrix::from_fn(|i, j| rows[i][j])
     }
 
     /// `ControlError::NonFinite` unless every value is finite.
-    #[allow(dead_code)]
     fn finite(what: &'static str, parts: &[&[f64]]) -> Result<(), ControlError> {
         if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
             Ok(())

@@ -7,8 +7,12 @@
 #[allow(clippy::approx_constant)]
 #[rustfmt::skip]
 pub mod unicycle_controller {
-    #[allow(unused_imports)]
-    use nalgebra::{ComplexField, SMatrix, SVector};
+    #[allow(
+        unused_imports,
+        reason = "the float methods (`sqrt`, `sin`, …) are `ComplexField`'s (libm) in a `no_std` build; with `std` they resolve to the inherent ones first"
+    )]
+    use nalgebra::ComplexField;
+    use nalgebra::{SMatrix, SVector};
 
     /// Why the controller produced no output. The integral state is left unchanged.
     #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -472,13 +476,11 @@ pub mod unicycle_controller {
     }
 
     /// A matrix from its rows (reads like the matrix it builds).
-    #[allow(dead_code)]
     fn rows<const R: usize, const C: usize>(rows: [[f64; C]; R]) -> SMatrix<f64, R, C> {
         SMatrix::from_fn(|i, j| rows[i][j])
     }
 
     /// `ControlError::NonFinite` unless every value is finite.
-    #[allow(dead_code)]
     fn finite(what: &'static str, parts: &[&[f64]]) -> Result<(), ControlError> {
         if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
             Ok(())

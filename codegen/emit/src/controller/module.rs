@@ -289,6 +289,17 @@ impl<'a> ControllerModule<'a> {
             quote!()
         };
         let pivot = self.pivot_tolerance();
+        // `SMatrix` where a signature, `rows` or the LU helpers name it.
+        let smatrix = if self.factorises()
+            || self.uses_rows()
+            || self.blocks.iter().any(|(_, c)| c.text.contains("SMatrix"))
+        {
+            quote!(SMatrix,)
+        } else {
+            quote!()
+        };
+        let float_methods = "the float methods (`sqrt`, `sin`, …) are `ComplexField`'s (libm) in a \
+                             `no_std` build; with `std` they resolve to the inherent ones first";
         // In rustfmt's order, so the committed file and the expansion agree in layout too.
         let mut exports = [self.ty.to_string(), "ControlError".into(), "Output".into()];
         exports.sort();
@@ -300,8 +311,9 @@ impl<'a> ControllerModule<'a> {
             #[rustfmt::skip]
             pub mod #module {
                 #lu_use
-                #[allow(unused_imports)]
-                use nalgebra::{ComplexField, SMatrix, SVector};
+                #[allow(unused_imports, reason = #float_methods)]
+                use nalgebra::ComplexField;
+                use nalgebra::{#smatrix SVector};
 
                 #pivot
 

@@ -3,6 +3,7 @@
 //! the controller depends on `nalgebra` only, so it carries them.
 
 use super::module::ControllerModule;
+use nhpid_model::BlockKind;
 use proc_macro2::TokenStream;
 use quote::quote;
 
@@ -18,22 +19,35 @@ impl ControllerModule<'_> {
             quote!()
         };
         let saturation_helpers = crate::helpers::tokens(crate::helpers::SATURATION, real);
-        quote! {
-            /// A matrix from its rows (reads like the matrix it builds).
-            #[allow(dead_code)]
-            fn rows<const R: usize, const C: usize>(rows: [[#real; C]; R]) -> SMatrix<#real, R, C> {
-                SMatrix::from_fn(|i, j| rows[i][j])
-            }
-
-            /// `ControlError::NonFinite` unless every value is finite.
-            #[allow(dead_code)]
-            fn finite(what: &'static str, parts: &[&[#real]]) -> Result<(), ControlError> {
-                if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
-                    Ok(())
-                } else {
-                    Err(ControlError::NonFinite { what })
+        // Each only where something calls it, so no item of the module is dead code.
+        let rows = if self.uses_rows() {
+            quote! {
+                /// A matrix from its rows (reads like the matrix it builds).
+                fn rows<const R: usize, const C: usize>(rows: [[#real; C]; R]) -> SMatrix<#real, R, C> {
+                    SMatrix::from_fn(|i, j| rows[i][j])
                 }
             }
+        } else {
+            quote!()
+        };
+        let finite = if self.uses_finite() {
+            quote! {
+                /// `ControlError::NonFinite` unless every value is finite.
+                fn finite(what: &'static str, parts: &[&[#real]]) -> Result<(), ControlError> {
+                    if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
+                        Ok(())
+                    } else {
+                        Err(ControlError::NonFinite { what })
+                    }
+                }
+            }
+        } else {
+            quote!()
+        };
+        quote! {
+            #rows
+
+            #finite
 
             #lu_helpers
 
@@ -41,6 +55,17 @@ impl ControllerModule<'_> {
 
             #saturation_helpers
         }
+    }
+
+    /// Whether a block method builds a matrix with `rows`.
+    pub fn uses_rows(&self) -> bool {
+        self.blocks.iter().any(|(_, c)| c.text.contains("rows("))
+    }
+
+    /// Whether a block method, or `update` (for a step that cannot fail), checks with `finite`.
+    fn uses_finite(&self) -> bool {
+        !self.fallible(BlockKind::ControllerStep)
+            || self.blocks.iter().any(|(_, c)| c.text.contains("finite("))
     }
 
     /// `Lu`, `lu` and `solve`, when a block factorises.
