@@ -9,8 +9,12 @@
 pub mod diff_drive_controller {
     use nalgebra::{Const, DimMin, linalg::LU};
 
-    #[allow(unused_imports)]
-    use nalgebra::{ComplexField, SMatrix, SVector};
+    #[allow(
+        unused_imports,
+        reason = "the float methods (`sqrt`, `sin`, …) are `ComplexField`'s (libm) in a `no_std` build; with `std` they resolve to the inherent ones first"
+    )]
+    use nalgebra::ComplexField;
+    use nalgebra::{SMatrix, SVector};
 
     /// Relative pivot size below which a factorised matrix counts as singular.
     const PIVOT_TOLERANCE: f64 = 1e-13;
@@ -419,7 +423,7 @@ pub mod diff_drive_controller {
             let (s_theta, c_theta) = theta.sin_cos();
             let t_869ca7 = x * s_theta - y * c_theta;
             SVector::from([
-                -(kp * (x - s_theta * t_869ca7) + m * (ki * z_dx + kd * dx)),
+                -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + ki * z_dx)),
                 -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + ki * z_dy)),
                 -(j * (kd * dtheta + ki * z_dtheta) + kp * s_theta),
             ])
@@ -466,14 +470,14 @@ pub mod diff_drive_controller {
                 "actuation KKT",
             )?;
 
-            let u_2 = SVector::from([
-                (actuation_y[2] * b + actuation_y[1] * s_theta
-                    + actuation_y[0] * c_theta) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
+            let u = SVector::from([
+                (actuation_y[2] * b + actuation_y[0] * c_theta
+                    + actuation_y[1] * s_theta) * inv_r,
+                (actuation_y[0] * c_theta + actuation_y[1] * s_theta
                     - actuation_y[2] * b) * inv_r,
             ]);
-            finite("actuation", &[u_2.as_slice()])?;
-            Ok(u_2)
+            finite("actuation", &[u.as_slice()])?;
+            Ok(u)
         }
 
         /// The Morse (error) function `V(q)`.
@@ -530,14 +534,10 @@ pub mod diff_drive_controller {
             let t_8f53b9 = z_dx * s_theta - z_dy * c_theta;
             let z_p_0 = z_dx - s_theta * t_8f53b9;
             let z_p_1 = z_dy + c_theta * t_8f53b9;
-            let z_p_2 = z_dtheta;
             let t_869ca7 = x * s_theta - y * c_theta;
-            let t_bd1540 = -(kp * (x - s_theta * t_869ca7) + m * (z_p_0 * ki + kd * dx));
-            let gamma_0 = t_bd1540;
-            let t_73be5e = -(kp * (y + c_theta * t_869ca7) + m * (z_p_1 * ki + kd * dy));
-            let gamma_1 = t_73be5e;
-            let t_0c334c = -(j * (kd * dtheta + z_p_2 * ki) + kp * s_theta);
-            let gamma_2 = t_0c334c;
+            let gamma_0 = -(kp * (x - s_theta * t_869ca7) + m * (kd * dx + z_p_0 * ki));
+            let gamma_1 = -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + z_p_1 * ki));
+            let gamma_2 = -(j * (kd * dtheta + z_dtheta * ki) + kp * s_theta);
             let t_e08c14 = 2.0 * s_theta * c_theta / (r * r);
 
             // The actuation KKT matrix, LU-factorised (singular: `ControlError::Singular`).
@@ -556,36 +556,34 @@ pub mod diff_drive_controller {
                 "actuation KKT",
             )?;
 
-            let t_c52061 = t_869ca7 * inv_m
-                + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
-            let gamma_3 = SVector::from([t_bd1540, t_73be5e, t_0c334c]);
-            let u_2 = SVector::from([
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
-                    + actuation_y[2] * b) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
+            let t_c52061 = dtheta * (z_p_0 * c_theta + z_p_1 * s_theta)
+                + t_869ca7 * inv_m;
+            let gamma = SVector::from([gamma_0, gamma_1, gamma_2]);
+            let u = SVector::from([
+                (actuation_y[2] * b + actuation_y[0] * c_theta
+                    + actuation_y[1] * s_theta) * inv_r,
+                (actuation_y[0] * c_theta + actuation_y[1] * s_theta
                     - actuation_y[2] * b) * inv_r,
             ]);
             let z_next = SVector::from([
-                z_p_0 + period * (x * inv_m - s_theta * t_c52061),
-                z_p_1 + period * (c_theta * t_c52061 + y * inv_m),
-                z_p_2 + period * s_theta / j,
+                period * (x * inv_m - s_theta * t_c52061) + z_p_0,
+                period * (y * inv_m + c_theta * t_c52061) + z_p_1,
+                period * s_theta / j + z_dtheta,
             ]);
             finite(
                 "controller_step",
-                &[gamma_3.as_slice(), u_2.as_slice(), z_next.as_slice()],
+                &[gamma.as_slice(), u.as_slice(), z_next.as_slice()],
             )?;
-            Ok((gamma_3, u_2, z_next))
+            Ok((gamma, u, z_next))
         }
     }
 
     /// A matrix from its rows (reads like the matrix it builds).
-    #[allow(dead_code)]
     fn rows<const R: usize, const C: usize>(rows: [[f64; C]; R]) -> SMatrix<f64, R, C> {
         SMatrix::from_fn(|i, j| rows[i][j])
     }
 
     /// `ControlError::NonFinite` unless every value is finite.
-    #[allow(dead_code)]
     fn finite(what: &'static str, parts: &[&[f64]]) -> Result<(), ControlError> {
         if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
             Ok(())
