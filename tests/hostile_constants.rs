@@ -87,7 +87,7 @@ fn every_available_route_takes_irrational_constants() {
         let text = std::fs::read_to_string(path(rel)).unwrap();
         let system = nhpid_spec::load(&text).expect("checks").system;
         let mut runs: Vec<(RouteKind, Trajectory)> = Vec::new();
-        for route in RouteKind::ALL {
+        for route in RouteKind::all() {
             let options = ModelOptions {
                 route: Some(route),
                 ..Default::default()

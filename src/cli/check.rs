@@ -150,7 +150,10 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
     let costs: Vec<String> = m
         .route_costs()
         .iter()
-        .map(|c| format!("{} {} flops", c.route.name(), c.total()))
+        .map(|c| match c.built {
+            true => format!("{} {} flops", c.route.name(), c.total()),
+            false => format!("{} not built (estimate ≥ {})", c.route.name(), c.estimate),
+        })
         .collect();
     let _ = writeln!(
         out,

@@ -49,29 +49,37 @@ pub enum Command {
     Tune(tune::Args),
 }
 
-/// How projections are computed (overrides the spec's `option projection`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Route {
-    /// Choose by counted flops.
-    Auto,
-    /// Closed symbolic forms (diagonal metrics, at most three constraints).
-    Closed,
-    /// A numeric KKT factorisation.
-    Kkt,
-    /// Constraints with constant pivots eliminated symbolically, then a small numeric KKT solve.
-    Reduced,
-    /// Every constraint eliminated: a symbolic basis of D and the small metric on it.
-    Nullspace,
-    /// The reduced elimination with the metric and constraints applied through the spec's
-    /// `let`s by recursion (chains of bodies: time linear in their length).
-    Recursive,
-}
+/// How projections are computed (overrides the spec's `option projection`): `auto` or a row of
+/// the model's route table, whose names and one-line summaries `--help` lists.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Route(Option<nhpid_model::RouteKind>);
 
 impl Route {
-    /// The model's route of the same name (`None` for auto): no hand-written table to drift.
+    /// Choose by estimated cost.
+    pub const AUTO: Route = Route(None);
+
+    /// The model's route (`None` for auto).
     pub fn to_model(self) -> Option<nhpid_model::RouteKind> {
-        let value = self.to_possible_value()?;
-        value.get_name().parse().ok()
+        self.0
+    }
+}
+
+impl ValueEnum for Route {
+    fn value_variants<'a>() -> &'a [Self] {
+        static ALL: std::sync::OnceLock<Vec<Route>> = std::sync::OnceLock::new();
+        ALL.get_or_init(|| {
+            std::iter::once(Route::AUTO)
+                .chain(nhpid_model::RouteKind::all().map(|k| Route(Some(k))))
+                .collect()
+        })
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(match self.0 {
+            None => clap::builder::PossibleValue::new("auto")
+                .help("choose by the estimated cost of the closed loop"),
+            Some(k) => clap::builder::PossibleValue::new(k.name()).help(k.summary()),
+        })
     }
 }
 
@@ -142,8 +150,9 @@ mod route_tests {
     #[test]
     fn every_cli_route_but_auto_is_a_model_route() {
         for r in Route::value_variants() {
-            assert_eq!(r.to_model().is_none(), *r == Route::Auto, "{r:?}");
+            assert_eq!(r.to_model().is_none(), *r == Route::AUTO, "{r:?}");
         }
-        assert_eq!(Route::Kkt.to_model(), Some(nhpid_model::RouteKind::Kkt));
+        let kkt = Route::from_str("kkt", false).unwrap();
+        assert_eq!(kkt.to_model(), Some(nhpid_model::RouteKind::KKT));
     }
 }

@@ -4,7 +4,9 @@ use crate::christoffel;
 use crate::frame::Frame;
 use crate::matrix::{self, Mat, vadd, vscale, vsub};
 use crate::plan::{Block, BlockKind, InputGroup, MatrixId, Output, Plan};
-use crate::route::{ClosedForms, PlanBuilder, Route, SharedFactor, Solver, metric_inverse};
+use crate::route::{
+    ClosedForms, ClosedSolver, KktSolver, PlanBuilder, Route, SharedFactor, Solver, metric_inverse,
+};
 use crate::symbols::StateSymbols;
 use crate::tangent;
 use crate::tracking::Tracking;
@@ -120,59 +122,18 @@ impl<'a> Builder<'a> {
 
     /// The closed forms, on the closed route.
     fn closed(&self) -> Option<&'a ClosedForms> {
-        match self.route {
-            Route::Closed(forms) => Some(forms),
-            Route::Kkt | Route::Reduced(_) | Route::NullSpace(_) | Route::Recursive(_) => None,
-        }
+        let route: &'a Route = self.route;
+        route.closed_forms()
     }
 
+    /// The route's solver for one block's plan.
     fn solver(&self) -> Solver<'a> {
-        let geo: &'a Geometry = self.geo;
-        match self.route {
-            Route::Recursive(elim) => {
-                let lets = geo
-                    .lets
-                    .as_ref()
-                    .expect("the recursive route has the let rates");
-                return Solver::Recursive {
-                    ops: crate::recursion::Recursion::new(lets),
-                    solver: crate::recursion::RecursiveSolver::new(
-                        elim,
-                        geo.metric_invertible,
-                        self.shared,
-                    ),
-                    g: &geo.g,
-                    a: &geo.a,
-                    definite: geo.metric_invertible,
-                };
-            }
-            Route::Reduced(elim) => {
-                return Solver::Reduced {
-                    elim,
-                    g: &geo.g,
-                    a: &geo.a,
-                    definite: geo.metric_invertible,
-                    factor: None,
-                    shared: self.shared,
-                };
-            }
-            Route::NullSpace(basis) => {
-                return Solver::Basis {
-                    basis,
-                    g: &geo.g,
-                    a: &geo.a,
-                    definite: geo.metric_invertible,
-                    factor: None,
-                    shared: self.shared,
-                };
-            }
-            Route::Closed(_) | Route::Kkt => {}
-        }
-        self.full_solver()
+        let route: &'a Route = self.route;
+        route.solver(self.geo, self.shared)
     }
 
-    /// `G u`: by recursion through the spec's `let`s on the recursive route (`tag` names the
-    /// auxiliaries), the metric otherwise.
+    /// `G u`: through the route's operators where it has its own (the recursive route, through
+    /// the spec's `let`s; `tag` names the auxiliaries), the metric otherwise.
     fn metric_of(
         &mut self,
         pb: &mut PlanBuilder,
@@ -180,9 +141,9 @@ impl<'a> Builder<'a> {
         u: &[Id],
         tag: &str,
     ) -> Vec<Id> {
-        match solver {
-            Solver::Recursive { ops, .. } => ops.metric(self.ctx, pb, u, tag),
-            _ => self.geo.g.mul_vec(self.ctx, u),
+        match solver.metric(self.ctx, pb, u, tag) {
+            Some(gu) => gu,
+            None => self.geo.g.mul_vec(self.ctx, u),
         }
     }
 
@@ -194,20 +155,18 @@ impl<'a> Builder<'a> {
         v: (&[Id], &str),
         w: (&[Id], &str),
     ) -> Vec<Id> {
-        match solver {
-            Solver::Recursive { ops, .. } => ops.christoffel(self.ctx, pb, v, w),
-            _ => christoffel::contraction(self.ctx, self.frame, &self.geo.g, v.0, w.0),
+        match solver.christoffel(self.ctx, pb, v, w) {
+            Some(c) => c,
+            None => christoffel::contraction(self.ctx, self.frame, &self.geo.g, v.0, w.0),
         }
     }
 
     /// `(X_v A) w` at the velocity `v`, as [`Self::metric_of`].
     fn rate_of(&mut self, pb: &mut PlanBuilder, solver: &mut Solver, w: (&[Id], &str)) -> Vec<Id> {
-        match solver {
-            Solver::Recursive { ops, .. } => {
-                let v = self.syms.velocity.clone();
-                ops.constraint_rate(self.ctx, pb, (&v, "v"), w)
-            }
-            _ => {
+        let v = self.syms.velocity.clone();
+        match solver.constraint_rate(self.ctx, pb, (&v, "v"), w) {
+            Some(r) => r,
+            None => {
                 let rate = self.rate();
                 rate.mul_vec(self.ctx, w.0)
             }
@@ -218,17 +177,8 @@ impl<'a> Builder<'a> {
     fn full_solver(&self) -> Solver<'a> {
         let geo: &'a Geometry = self.geo;
         match self.closed() {
-            Some(forms) => Solver::Closed {
-                forms,
-                a: &geo.a,
-                name_terms: false,
-            },
-            None => Solver::Kkt {
-                g: &geo.g,
-                a: &geo.a,
-                definite: geo.metric_invertible,
-                factor: None,
-            },
+            Some(forms) => Box::new(ClosedSolver::new(forms, &geo.a)),
+            None => Box::new(KktSolver::new(&geo.g, &geo.a, geo.metric_invertible)),
         }
     }
 
@@ -755,9 +705,7 @@ impl<'a> Builder<'a> {
         let n = self.n();
         let mut pb = PlanBuilder::new("rhs");
         let mut solver = self.solver();
-        if let Solver::Closed { name_terms, .. } = &mut solver {
-            *name_terms = true;
-        }
+        solver.name_terms();
         let (vdot, zdot) = self.closed_loop(&mut pb, &mut solver);
         let (vdot, zdot) = if pb.steps.is_empty() {
             // A purely symbolic right-hand side (closed route): keep the simplified normal form

@@ -174,155 +174,224 @@ fn run_with(
     geo: &Geometry,
     param_values: &[f64],
 ) -> Result<Report, Vec<Diagnostic>> {
-    let n = geo.g.rows;
-    let m = geo.a.rows;
-    let mut errors = Vec::new();
-    let mut warnings = Vec::new();
-    let mut metric_invertible = true;
-    // |P_D* dV| at each sample: if it vanishes at all of them, no point is a nondegenerate
-    // critical point of V on D (every point is D-critical, `morse 0;` for instance).
-    let mut max_projected_dv = 0.0f64;
+    let (n, m) = (geo.g.rows, geo.a.rows);
+    if m > 0 && m == n {
+        return Err(vec![no_admissible_velocity(sys, n, m)]);
+    }
     let params: Vec<(Id, f64)> = syms
         .params
         .iter()
         .zip(param_values)
         .map(|(s, x)| (*s, *x))
         .collect();
-    let constraint_span = sys
-        .constraints
-        .first()
-        .map(|c| c.span)
-        .unwrap_or(sys.name_span);
-    if m > 0 && m == n {
-        let mut d = Diagnostic::error(
-            codes::NO_ADMISSIBLE_VELOCITY,
-            format!("the constraints leave no admissible velocity: {m} constraints on a {n}-dimensional frame"),
-            constraint_span,
-        )
-        .with_label("with these constraints D = {0}")
-        .with_note("the controller acts on velocities in D; with D = {0} the system cannot move")
-        .with_help("remove a constraint (each one removes a direction of motion)");
-        for c in sys.constraints.iter().skip(1) {
-            d = d.with_secondary(c.span, "");
-        }
-        return Err(vec![d]);
-    }
-    for (k, sample) in sample_configs(sys, syms, SAMPLES, SEED)
+    let mut warnings = Vec::new();
+    let mut metric_invertible = true;
+    // |P_D* dV| at each sample: if it vanishes at all of them, no point is a nondegenerate
+    // critical point of V on D (every point is D-critical, `morse 0;` for instance).
+    let mut max_projected_dv = 0.0f64;
+    for (k, config) in sample_configs(sys, syms, SAMPLES, SEED)
         .into_iter()
         .enumerate()
     {
-        let vals: HashMap<Id, f64> = sample.into_iter().chain(params.iter().copied()).collect();
+        let vals: HashMap<Id, f64> = config.into_iter().chain(params.iter().copied()).collect();
+        let sample = Sample::new(ctx, geo, vals);
+        if k == 0 {
+            match sample.set_point(ctx, sys, syms, geo) {
+                Err(d) => return Err(vec![d]),
+                Ok(w) => warnings.extend(w),
+            }
+        }
+        let at_sample = sample
+            .finite(sys, syms)
+            .and_then(|()| sample.full_rank(sys, syms))
+            .and_then(|()| sample.positive_on_d(sys, syms));
+        let projected = match at_sample {
+            Err(d) => return Err(vec![d]),
+            Ok(projected) => projected,
+        };
+        if projected.is_finite() {
+            max_projected_dv = max_projected_dv.max(projected);
+        }
+        let gs = (&sample.g + sample.g.transpose()) * 0.5;
+        if SymmetricEigen::new(gs).eigenvalues.min() <= 1e-10 * sample.scale() {
+            metric_invertible = false;
+        }
+    }
+    warnings.extend(model_warnings(sys, max_projected_dv, metric_invertible));
+    Ok(Report {
+        metric_invertible,
+        warnings,
+    })
+}
+
+/// The span of the first constraint (the system's name without one).
+fn constraint_span(sys: &System) -> nhpid_spec::Span {
+    sys.constraints
+        .first()
+        .map(|c| c.span)
+        .unwrap_or(sys.name_span)
+}
+
+/// `m = n` constraints: `D = {0}`.
+fn no_admissible_velocity(sys: &System, n: usize, m: usize) -> Diagnostic {
+    let mut d = Diagnostic::error(
+        codes::NO_ADMISSIBLE_VELOCITY,
+        format!("the constraints leave no admissible velocity: {m} constraints on a {n}-dimensional frame"),
+        constraint_span(sys),
+    )
+    .with_label("with these constraints D = {0}")
+    .with_note("the controller acts on velocities in D; with D = {0} the system cannot move")
+    .with_help("remove a constraint (each one removes a direction of motion)");
+    for c in sys.constraints.iter().skip(1) {
+        d = d.with_secondary(c.span, "");
+    }
+    d
+}
+
+/// The metric, the constraints and `dV` evaluated at one sample configuration.
+struct Sample {
+    vals: HashMap<Id, f64>,
+    g: DMatrix<f64>,
+    a: DMatrix<f64>,
+    dv: Vec<f64>,
+}
+
+impl Sample {
+    fn new(ctx: &Ctx, geo: &Geometry, vals: HashMap<Id, f64>) -> Sample {
+        let (n, m) = (geo.g.rows, geo.a.rows);
         let env = |s: Id| vals.get(&s).copied().unwrap_or(0.0);
         let g = DMatrix::from_fn(n, n, |i, j| ctx.eval(geo.g.get(i, j), &env));
         let a = DMatrix::from_fn(m, n, |i, j| ctx.eval(geo.a.get(i, j), &env));
-        let dv: Vec<f64> = geo.dv.iter().map(|&e| ctx.eval(e, &env)).collect();
-        if k == 0 {
-            let norm = dv.iter().map(|x| x * x).sum::<f64>().sqrt();
-            let v0 = ctx.eval(geo.morse, &env);
-            let at = describe(sys, syms, &vals);
-            if !norm.is_finite() || !v0.is_finite() {
-                errors.push(
-                    Diagnostic::error(nhpid_spec::codes::MORSE_NOT_FINITE, "the Morse function or its differential is not finite at the origin / identity", sys.morse.span)
-                        .with_label("not finite at q = 0")
-                        .with_note(&format!("V = {v0}, |dV| = {norm} at {at}; the set point must be a smooth minimum of V"))
-                        .with_help("write V so that it is smooth at the set point, e.g. `x^2 + y^2` instead of `sqrt(x^2 + y^2)`"),
-                );
-                break;
-            }
-            if (norm > 1e-9 || v0.abs() > 1e-9) && !parametrised_set_point(ctx, syms, geo, &vals) {
-                warnings.push(
-                    Diagnostic::warning(codes::MORSE_NOT_CRITICAL, "the origin / identity is not a zero and critical point of the Morse function", sys.morse.span)
-                        .with_label("V ≠ 0 or dV ≠ 0 at q = 0")
-                        .with_note(&format!("V = {v0:.6e}, |dV| = {norm:.3e} at {at}; the closed loop regulates to where P_D* dV = 0, which may not contain the origin, and the paper's error function vanishes at the set point (λ = sup |P_D grad V|²/(2V) needs V > 0 elsewhere)"))
-                        .with_help("subtract the constant or shift the set point; a set point given by parameters (`(x - xr)^2`) is recognised when V and dV vanish at q = 0 with those parameters 0"),
-                );
-            }
+        let dv = geo.dv.iter().map(|&e| ctx.eval(e, &env)).collect();
+        Sample { vals, g, a, dv }
+    }
+
+    fn scale(&self) -> f64 {
+        self.g.amax().max(1e-300)
+    }
+
+    /// At the set point (the first sample): `V` and `dV` finite (an error otherwise), zero
+    /// and critical (a warning otherwise, unless parameters place the set point).
+    fn set_point(
+        &self,
+        ctx: &Ctx,
+        sys: &System,
+        syms: &StateSymbols,
+        geo: &Geometry,
+    ) -> Result<Option<Diagnostic>, Diagnostic> {
+        let vals = &self.vals;
+        let env = |s: Id| vals.get(&s).copied().unwrap_or(0.0);
+        let norm = self.dv.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let v0 = ctx.eval(geo.morse, &env);
+        let at = describe(sys, syms, vals);
+        if !norm.is_finite() || !v0.is_finite() {
+            return Err(Diagnostic::error(nhpid_spec::codes::MORSE_NOT_FINITE, "the Morse function or its differential is not finite at the origin / identity", sys.morse.span)
+                .with_label("not finite at q = 0")
+                .with_note(&format!("V = {v0}, |dV| = {norm} at {at}; the set point must be a smooth minimum of V"))
+                .with_help("write V so that it is smooth at the set point, e.g. `x^2 + y^2` instead of `sqrt(x^2 + y^2)`"));
         }
-        if !g.iter().chain(a.iter()).all(|x| x.is_finite()) {
-            errors.push(
-                Diagnostic::error(
-                    codes::METRIC_NOT_PD_ON_D,
-                    "the metric or the constraints are not finite at a sample configuration",
-                    sys.metric.span(),
-                )
-                .with_note(&format!("at {}", describe(sys, syms, &vals))),
-            );
-            break;
+        if (norm > 1e-9 || v0.abs() > 1e-9) && !parametrised_set_point(ctx, syms, geo, vals) {
+            return Ok(Some(
+                Diagnostic::warning(codes::MORSE_NOT_CRITICAL, "the origin / identity is not a zero and critical point of the Morse function", sys.morse.span)
+                    .with_label("V ≠ 0 or dV ≠ 0 at q = 0")
+                    .with_note(&format!("V = {v0:.6e}, |dV| = {norm:.3e} at {at}; the closed loop regulates to where P_D* dV = 0, which may not contain the origin, and the paper's error function vanishes at the set point (λ = sup |P_D grad V|²/(2V) needs V > 0 elsewhere)"))
+                    .with_help("subtract the constant or shift the set point; a set point given by parameters (`(x - xr)^2`) is recognised when V and dV vanish at q = 0 with those parameters 0"),
+            ));
         }
-        if m > 0 {
-            let sv = a.clone().singular_values();
-            let smax = sv.max();
-            let smin = if m > n { 0.0 } else { sv.min() };
-            if m > n || smin <= 1e-10 * smax.max(1.0) {
-                let mut d = Diagnostic::error(
-                    codes::CONSTRAINTS_RANK,
-                    "the constraints are not of full rank",
-                    constraint_span,
-                )
-                .with_label("these constraint one-forms are linearly dependent")
-                .with_note(&format!(
-                    "at {} the smallest singular value of A is {smin:.3e}",
-                    describe(sys, syms, &vals)
-                ))
-                .with_help("remove a dependent constraint, or check its coefficients");
-                for c in sys.constraints.iter().skip(1) {
-                    d = d.with_secondary(c.span, "");
-                }
-                errors.push(d);
-                break;
-            }
+        Ok(None)
+    }
+
+    /// The metric and the constraints are finite here.
+    fn finite(&self, sys: &System, syms: &StateSymbols) -> Result<(), Diagnostic> {
+        if self.g.iter().chain(self.a.iter()).all(|x| x.is_finite()) {
+            return Ok(());
         }
+        Err(Diagnostic::error(
+            codes::METRIC_NOT_PD_ON_D,
+            "the metric or the constraints are not finite at a sample configuration",
+            sys.metric.span(),
+        )
+        .with_note(&format!("at {}", describe(sys, syms, &self.vals))))
+    }
+
+    /// `A` has full row rank here.
+    fn full_rank(&self, sys: &System, syms: &StateSymbols) -> Result<(), Diagnostic> {
+        let (m, n) = (self.a.nrows(), self.a.ncols());
+        if m == 0 {
+            return Ok(());
+        }
+        let sv = self.a.clone().singular_values();
+        let smax = sv.max();
+        let smin = if m > n { 0.0 } else { sv.min() };
+        if m <= n && smin > 1e-10 * smax.max(1.0) {
+            return Ok(());
+        }
+        let mut d = Diagnostic::error(
+            codes::CONSTRAINTS_RANK,
+            "the constraints are not of full rank",
+            constraint_span(sys),
+        )
+        .with_label("these constraint one-forms are linearly dependent")
+        .with_note(&format!(
+            "at {} the smallest singular value of A is {smin:.3e}",
+            describe(sys, syms, &self.vals)
+        ))
+        .with_help("remove a dependent constraint, or check its coefficients");
+        for c in sys.constraints.iter().skip(1) {
+            d = d.with_secondary(c.span, "");
+        }
+        Err(d)
+    }
+
+    /// `G` is positive definite on `D` here; returns `|P_D* dV|` (in an orthonormal basis of
+    /// `D`).
+    fn positive_on_d(&self, sys: &System, syms: &StateSymbols) -> Result<f64, Diagnostic> {
+        let n = self.g.nrows();
         // G restricted to D is Nᵀ G N for an orthonormal basis N of D = ker A.
-        let basis = d_basis(&a, n).unwrap_or_else(|| DMatrix::identity(n, n));
-        let gd = basis.transpose() * &g * &basis;
+        let basis = d_basis(&self.a, n).unwrap_or_else(|| DMatrix::identity(n, n));
+        let gd = basis.transpose() * &self.g * &basis;
         let gd = (&gd + gd.transpose()) * 0.5;
         let on_d = SymmetricEigen::new(gd)
             .eigenvalues
             .iter()
             .copied()
             .fold(f64::INFINITY, f64::min);
-        let scale = g.amax().max(1e-300);
-        if on_d <= 1e-10 * scale {
-            let indefinite = on_d < -1e-10 * scale;
-            let (message, label, what) = if indefinite {
-                (
-                    "the metric is indefinite on the constraint distribution D",
-                    "indefinite on D",
-                    "negative",
-                )
-            } else {
-                (
-                    "the metric is not positive definite on the constraint distribution D",
-                    "singular on D",
-                    "zero",
-                )
-            };
-            errors.push(
-                Diagnostic::error(codes::METRIC_NOT_PD_ON_D, message, sys.metric.span())
-                    .with_label(label)
-                    .with_note(&format!(
-                        "at {} the smallest eigenvalue of G restricted to D is {on_d:.3e} ({what}): some admissible velocity has {} kinetic energy",
-                        describe(sys, syms, &vals),
-                        if indefinite { "negative" } else { "zero" }
-                    ))
-                    .with_help(
-                        "every admissible velocity needs positive kinetic energy: check the inertias",
-                    ),
-            );
-            break;
+        let scale = self.scale();
+        if on_d > 1e-10 * scale {
+            let dv = DMatrix::from_column_slice(n, 1, &self.dv);
+            return Ok((basis.transpose() * dv).norm());
         }
-        let dv = DMatrix::from_column_slice(n, 1, &dv);
-        let projected = (basis.transpose() * dv).norm();
-        if projected.is_finite() {
-            max_projected_dv = max_projected_dv.max(projected);
-        }
-        let gs = (&g + g.transpose()) * 0.5;
-        let gmin = SymmetricEigen::new(gs).eigenvalues.min();
-        if gmin <= 1e-10 * scale {
-            metric_invertible = false;
-        }
+        let indefinite = on_d < -1e-10 * scale;
+        let (message, label, what) = if indefinite {
+            (
+                "the metric is indefinite on the constraint distribution D",
+                "indefinite on D",
+                "negative",
+            )
+        } else {
+            (
+                "the metric is not positive definite on the constraint distribution D",
+                "singular on D",
+                "zero",
+            )
+        };
+        Err(
+            Diagnostic::error(codes::METRIC_NOT_PD_ON_D, message, sys.metric.span())
+                .with_label(label)
+                .with_note(&format!(
+                    "at {} the smallest eigenvalue of G restricted to D is {on_d:.3e} ({what}): some admissible velocity has {} kinetic energy",
+                    describe(sys, syms, &self.vals),
+                    if indefinite { "negative" } else { "zero" }
+                ))
+                .with_help("every admissible velocity needs positive kinetic energy: check the inertias"),
+        )
     }
-    if errors.is_empty() && max_projected_dv <= 1e-12 {
+}
+
+/// The warnings over all samples: no nondegenerate critical point on `D`, a degenerate metric.
+fn model_warnings(sys: &System, max_projected_dv: f64, metric_invertible: bool) -> Vec<Diagnostic> {
+    let mut warnings = Vec::new();
+    if max_projected_dv <= 1e-12 {
         warnings.push(
             Diagnostic::warning(codes::MORSE_NO_CRITICAL_POINT, "the Morse function has no nondegenerate critical point on D", sys.morse.span)
                 .with_label("P_D* dV = 0 at every sample configuration")
@@ -337,14 +406,7 @@ fn run_with(
                 .with_note("the explicit ∇_v P_D*⊥ block and the paper's form of the constraint force need G⁻¹ and are not generated; projections, the PID law and the closed loop use the KKT route, which needs only G positive on D"),
         );
     }
-    if errors.is_empty() {
-        Ok(Report {
-            metric_invertible,
-            warnings,
-        })
-    } else {
-        Err(errors)
-    }
+    warnings
 }
 
 /// Whether a Morse function that is not zero and critical at q = 0 depends on parameters that

@@ -50,6 +50,14 @@ pub fn christoffel_symbols(ctx: &mut Ctx, frame: &Frame, g: &Mat) -> Vec<Id> {
 /// The contraction `Γ(v, w)_k = Σ_ij Γ_ijk v_i w_j`, built without forming all `Γ_ijk`:
 /// `2Γ(v,w) = Ġ(v)w + Ġ(w)v − ∇(vᵀGw) + G·c(v,w) − Σ_l (Gw)_l c(v,e_k)^l − Σ_l (Gv)_l c(w,e_k)^l`,
 /// where `Ġ(v)` is the derivative of `G` along `v` and `∇` the frame derivatives with `v, w` fixed.
+///
+/// **Only for components the frame derivatives see as constants**: velocity symbols,
+/// auxiliaries of a plan, numbers (and `t`). The formula differentiates `vᵀGw` along the frame
+/// holding `v` and `w` fixed, so a component that depends on the configuration (`P_D v`, a
+/// reference's `η_r(q)`, any expression in the coordinates) would be differentiated too and give
+/// a wrong `Γ(v, w)`, although `Γ` is pointwise in its arguments. For such a vector, contract the
+/// velocity symbols and substitute the vector into the result afterwards (as the tracking law's
+/// `Γ(z_e)` does, [`crate::tracking`]), or bind it to auxiliaries first (as the blocks do).
 pub fn contraction(ctx: &mut Ctx, frame: &Frame, g: &Mat, v: &[Id], w: &[Id]) -> Vec<Id> {
     let along_v = AlongV::new(ctx, frame, g, v);
     along_v.contract(ctx, frame, g, w)

@@ -89,7 +89,10 @@ pub enum EvalError {
 enum Op {
     Tape {
         tape: Tape,
-        avail: usize,
+        /// The slots the tape reads, in the order of its inputs: only those (a step on the
+        /// recursive route reads a few of the thousands of slots before it, and copying them all
+        /// into each tape made an evaluation quadratic in the plan's length).
+        reads: Vec<usize>,
         first: usize,
         /// Native code for `tape`, when a back end compiled it ([`Evaluator::set_kernels`]).
         kernel: Option<Box<dyn TapeKernel>>,
@@ -145,6 +148,8 @@ struct Compiled {
 /// Per-thread scratch space for an [`Evaluator`].
 pub struct Workspace {
     slots: Vec<f64>,
+    /// A compute step's inputs, gathered from `slots`.
+    args: Vec<f64>,
     scratch: Vec<f64>,
     tmp: Vec<f64>,
     lu: Vec<(Vec<f64>, Vec<usize>)>,
@@ -196,10 +201,12 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
     for step in &block.plan.steps {
         match step {
             Step::Compute { targets, exprs, .. } => {
-                let p = Program::new(ctx, &symbols[..avail], exprs)?;
+                let reads = read_slots(ctx, &slot_of, exprs, avail);
+                let inputs: Vec<Id> = reads.iter().map(|&s| symbols[s]).collect();
+                let p = Program::new(ctx, &inputs, exprs)?;
                 ops.push(Op::Tape {
                     tape: Tape::from_program(&p),
-                    avail,
+                    reads,
                     first: avail,
                     kernel: None,
                 });
@@ -289,6 +296,19 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
         outputs_kernel: None,
         output_len: outs.len(),
     })
+}
+
+/// The slots below `avail` that `exprs` read, ascending.
+fn read_slots(ctx: &Ctx, slot_of: &HashMap<Id, usize>, exprs: &[Id], avail: usize) -> Vec<usize> {
+    let mut reads: Vec<usize> = exprs
+        .iter()
+        .flat_map(|&e| ctx.symbols_in(e))
+        .filter_map(|s| slot_of.get(&s).copied())
+        .filter(|&s| s < avail)
+        .collect();
+    reads.sort_unstable();
+    reads.dedup();
+    reads
 }
 
 /// How deep `block`'s chain of calls goes (0: it calls nothing).
@@ -447,6 +467,7 @@ impl Evaluator {
         Workspace {
             nested: (depth > 0).then(|| Box::new(self.workspace_at(depth - 1))),
             slots: vec![0.0; self.max_slots],
+            args: vec![0.0; self.max_slots],
             scratch: vec![0.0; self.max_scratch.max(1)],
             tmp: vec![0.0; 2 * k.max(self.max_scratch).max(self.max_matrix).max(1)],
             lu: (0..self.max_factors)
@@ -499,6 +520,7 @@ impl Evaluator {
         }
         let Workspace {
             slots,
+            args,
             scratch,
             tmp,
             lu,
@@ -513,15 +535,19 @@ impl Evaluator {
             match op {
                 Op::Tape {
                     tape,
-                    avail,
+                    reads,
                     first,
                     kernel,
                 } => {
                     let n = tape.output_len();
-                    let (head, tail) = slots.split_at_mut(*first);
+                    let args = &mut args[..reads.len()];
+                    for (a, &s) in args.iter_mut().zip(reads) {
+                        *a = slots[s];
+                    }
+                    let out = &mut slots[*first..*first + n];
                     match kernel {
-                        Some(k) => k.eval(&head[..*avail], &mut tail[..n]),
-                        None => tape.eval(&head[..*avail], &mut tail[..n], scratch),
+                        Some(k) => k.eval(args, out),
+                        None => tape.eval(args, out, scratch),
                     }
                 }
                 Op::Factor {

@@ -62,11 +62,21 @@ impl LetRates {
         syms: &StateSymbols,
         frame: &Frame,
     ) -> Result<Option<LetRates>, ModelError> {
+        Self::counted(ctx, sys, syms, frame).map(|(rates, _)| rates)
+    }
+
+    /// [`Self::try_new`], and the number of expression nodes its lowering visited.
+    fn counted(
+        ctx: &mut Ctx,
+        sys: &System,
+        syms: &StateSymbols,
+        frame: &Frame,
+    ) -> Result<(Option<LetRates>, usize), ModelError> {
         let Metric::Kinetic(t) = &sys.metric else {
-            return Ok(None);
+            return Ok((None, 0));
         };
         if sys.factors.iter().any(|f| f.kind.frame_dim() != 1) {
-            return Ok(None);
+            return Ok((None, 0));
         }
         let mut b = RateBuilder {
             lets: &sys.lets,
@@ -74,6 +84,9 @@ impl LetRates {
             frame,
             rates: Vec::new(),
             by_let: HashMap::default(),
+            structured_lets: HashMap::default(),
+            dot_in_let: HashMap::default(),
+            visits: 0,
         };
         let kinetic = b.lower(ctx, t)?;
         let constraints: Vec<Id> = sys
@@ -82,7 +95,7 @@ impl LetRates {
             .map(|c| b.lower(ctx, c))
             .collect::<Result<_, _>>()?;
         if b.rates.is_empty() {
-            return Ok(None);
+            return Ok((None, b.visits));
         }
         let n = syms.velocity.len();
         let y: Vec<Id> = syms
@@ -109,7 +122,7 @@ impl LetRates {
         let mut rates = Vec::with_capacity(b.rates.len());
         for (sym, def, name) in &b.rates {
             let Some(form) = linear(ctx, *def) else {
-                return Ok(None);
+                return Ok((None, b.visits));
             };
             rates.push(Rate {
                 name: name.clone(),
@@ -121,25 +134,26 @@ impl LetRates {
         for &ya in &y {
             let ga = ctx.diff(kinetic, ya);
             let Some(row) = linear(ctx, ga) else {
-                return Ok(None);
+                return Ok((None, b.visits));
             };
             hessian.push(row);
         }
         let mut forms = Vec::with_capacity(constraints.len());
         for &c in &constraints {
             let Some(form) = linear(ctx, c) else {
-                return Ok(None);
+                return Ok((None, b.visits));
             };
             forms.push(form);
         }
-        Ok(Some(LetRates {
+        let visits = b.visits;
+        Ok((Some(LetRates {
             n,
             coords: syms.factors.iter().map(|f| f.scalar()).collect(),
             names: sys.frame_names().into_iter().map(str::to_string).collect(),
             rates,
             hessian,
             constraints: forms,
-        }))
+        }), visits))
     }
 
     /// The frame velocities `rate` reads, directly or through earlier rates (`deps[l][b]`).
@@ -171,6 +185,14 @@ struct RateBuilder<'a> {
     rates: Vec<(Id, Id, String)>,
     /// The rate symbol of each `let` index met so far.
     by_let: HashMap<usize, Id>,
+    /// Each `let` body lowered by [`Self::structured`] so far: a `let` used twice is lowered
+    /// once (a chain of shared `let`s would otherwise be walked as the exponential tree it
+    /// stands for).
+    structured_lets: HashMap<usize, Id>,
+    /// Whether each `let` body looked into holds a `dot(...)` ([`Self::has_dot`]).
+    dot_in_let: HashMap<usize, bool>,
+    /// Expression nodes [`Self::structured`] visited (linear in the `let` DAG; a test reads it).
+    visits: usize,
 }
 
 impl RateBuilder<'_> {
@@ -184,14 +206,22 @@ impl RateBuilder<'_> {
         self.structured(ctx, &low, &e.value)
     }
 
-    /// `e` with every `dot(...)` lowered by [`Self::dotted`].
+    /// `e` with every `dot(...)` lowered by [`Self::dotted`], each `let` body once.
     fn structured(&mut self, ctx: &mut Ctx, low: &Lowerer, e: &Expr) -> Result<Id, ModelError> {
-        if !has_dot(e) {
+        self.visits += 1;
+        if !self.has_dot(e) {
             return low.lower(ctx, e);
         }
         Ok(match e {
             Expr::Dot(a) => self.dotted(ctx, low, a)?,
-            Expr::Let(_, body) => self.structured(ctx, low, body)?,
+            Expr::Let(k, body) => match self.structured_lets.get(k) {
+                Some(&x) => x,
+                None => {
+                    let x = self.structured(ctx, low, body)?;
+                    self.structured_lets.insert(*k, x);
+                    x
+                }
+            },
             Expr::Neg(a) => {
                 let a = self.structured(ctx, low, a)?;
                 ctx.neg(a)
@@ -204,6 +234,24 @@ impl RateBuilder<'_> {
             // velocities inside a function are rejected by the checker for these items
             _ => low.lower(ctx, e)?,
         })
+    }
+
+    /// Whether `e` holds a `dot(...)`, each `let` body looked into once.
+    fn has_dot(&mut self, e: &Expr) -> bool {
+        match e {
+            Expr::Dot(_) => true,
+            Expr::Let(k, body) => match self.dot_in_let.get(k) {
+                Some(&d) => d,
+                None => {
+                    let d = self.has_dot(body);
+                    self.dot_in_let.insert(*k, d);
+                    d
+                }
+            },
+            Expr::Neg(a) | Expr::Call(_, a) => self.has_dot(a),
+            Expr::Binary(_, a, b) => self.has_dot(a) || self.has_dot(b),
+            _ => false,
+        }
     }
 
     /// `dot(e)` (no velocities in `e`): a `let` is its rate symbol; sums and products follow
@@ -254,14 +302,50 @@ impl RateBuilder<'_> {
     }
 }
 
-fn has_dot(e: &Expr) -> bool {
-    any(e, &|x| matches!(x, Expr::Dot(_)))
-}
-
 fn has_let(e: &Expr) -> bool {
     any(e, &|x| matches!(x, Expr::Let(..)))
 }
 
 fn any(e: &Expr, f: &impl Fn(&Expr) -> bool) -> bool {
     e.any_node(f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A kinetic energy over a chain of `n` shared `let`s whose bodies hold `dot(...)`:
+    /// `w_i = (w_{i-1} + w_{i-2}) / 2` uses each earlier `let` twice, so its tree has `~2^n`
+    /// nodes while the DAG has `~n`.
+    fn chain(n: usize) -> String {
+        let mut lets = String::from("    let w0 = dot(x);\n    let w1 = dot(y);\n");
+        for i in 2..n {
+            lets.push_str(&format!("    let w{i} = (w{} + w{}) * 0.5;\n", i - 1, i - 2));
+        }
+        format!(
+            "system Chain {{\n    space x: R, y: R, theta: S1;\n    param m = 1;\n{lets}    kinetic 0.5 * m * (dx^2 + dy^2) + 0.5 * dtheta^2 + 0.001 * w{}^2;\n    constraint sin(theta) * dx - cos(theta) * dy;\n    morse 0.5 * (x^2 + y^2) + (1 - cos(theta));\n    gains kp = 20, kd = 2, ki = 0.5;\n    initial x = 1, y = -0.1, theta = 0.6;\n}}\n",
+            n - 1
+        )
+    }
+
+    fn visits(n: usize) -> usize {
+        let src = chain(n);
+        let sys = nhpid_spec::load(&src)
+            .unwrap_or_else(|d| panic!("{}", nhpid_spec::render(&d, "chain.nhpid", &src)))
+            .system;
+        let mut ctx = Ctx::new();
+        let syms = StateSymbols::new(&mut ctx, &sys);
+        let frame = Frame::new(&mut ctx, &syms);
+        let (_, visits) = LetRates::counted(&mut ctx, &sys, &syms, &frame).unwrap();
+        visits
+    }
+
+    /// Before the memo, the lowering walked the tree: `2^40` visits for 40 `let`s (it never
+    /// finished). Each `let` body is now lowered once, so the visits grow linearly.
+    #[test]
+    fn shared_lets_with_rates_are_lowered_once_each() {
+        let (short, long) = (visits(20), visits(40));
+        assert!(long < 20 * 40, "{long} visits for 40 lets");
+        assert!(long <= 2 * short + 20, "{short} visits for 20 lets, {long} for 40");
+    }
 }

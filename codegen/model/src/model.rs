@@ -10,7 +10,7 @@ use crate::matrix::Mat;
 use crate::plan::{Block, BlockKind, Step};
 use crate::programs::{Programs, block_program};
 use crate::reference::ReferenceMotion;
-use crate::route::{ClosedForms, Elimination, Route, RouteKind, SharedFactor};
+use crate::route::{Route, RouteKind, SharedFactor};
 use crate::symbols::StateSymbols;
 use crate::tracking::Tracking;
 use nhpid_spec::{Diagnostic, Metric, Severity, System};
@@ -40,8 +40,13 @@ pub struct RouteCost {
     pub program_flops: u64,
     /// Flops of numeric factorisations and solves.
     pub solve_flops: u64,
-    /// The estimate `auto` minimises: both parts weighed by the cost model, rounded.
+    /// The estimate `auto` minimises: both parts weighed by the cost model, rounded; for a
+    /// route not built, a lower bound of it.
     pub estimate: u64,
+    /// Whether the route's right-hand side was built and costed. `auto` leaves out a route
+    /// whose lower bound (from the system's dimensions, [`RouteCost::estimate`]) already
+    /// exceeds a built route's estimate: its flops are then `0`.
+    pub built: bool,
 }
 
 impl RouteCost {
@@ -117,8 +122,9 @@ impl Model {
         self.route
     }
 
-    /// The right-hand side's cost under each route that was built (the chosen one included), in
-    /// candidate order: closed, kkt, reduced, null-space.
+    /// The right-hand side's cost under each route available for the system (the chosen one
+    /// included; under `auto` every available route, under a forced route that one), in table
+    /// order ([`RouteKind::all`]); [`RouteCost::built`] tells the costed from the bounded.
     pub fn route_costs(&self) -> &[RouteCost] {
         &self.route_costs
     }
@@ -148,267 +154,50 @@ impl Model {
     /// let sys = nhpid_spec::load(&src).unwrap().system;
     /// let model = Model::new(&sys, &ModelOptions::default()).unwrap();
     /// assert_eq!((model.dim(), model.constraint_count()), (3, 1));
-    /// assert_eq!(model.route(), RouteKind::Closed);
+    /// assert_eq!(model.route(), RouteKind::CLOSED);
     /// // A forced route is honoured, or refused with a diagnostic.
-    /// let kkt = ModelOptions { route: Some(RouteKind::Kkt), ..Default::default() };
-    /// assert_eq!(Model::new(&sys, &kkt).unwrap().route(), RouteKind::Kkt);
+    /// let kkt = ModelOptions { route: Some(RouteKind::KKT), ..Default::default() };
+    /// assert_eq!(Model::new(&sys, &kkt).unwrap().route(), RouteKind::KKT);
     /// ```
     pub fn new(system: &System, options: &ModelOptions) -> Result<Model, Vec<Diagnostic>> {
         Self::build(system, options)
     }
 
+    /// The phases: the lowered geometry and its checks, the route (prepared from the table,
+    /// the cheapest candidate built), then every block on it.
     fn build(system: &System, options: &ModelOptions) -> Result<Model, Vec<Diagnostic>> {
-        let mut ctx = Ctx::new();
-        let syms = StateSymbols::new(&mut ctx, system);
-        let frame = Frame::new(&mut ctx, &syms);
-        let mut geometry =
-            lower_geometry(&mut ctx, system, &syms, &frame).map_err(|e| vec![e.to_diagnostic()])?;
-        let mut warnings = Vec::new();
-        if !options.skip_checks {
-            let report = checks::run(&mut ctx, system, &syms, &geometry)?;
-            geometry.metric_invertible = report.metric_invertible;
-            warnings = report.warnings;
-            let actuated = crate::actuation::check(&mut ctx, system, &syms, &geometry)?;
-            geometry.fully_actuated = actuated.full;
-            warnings.extend(actuated.warnings);
-        }
-        let tracking = tracking(&mut ctx, system, &syms, &frame, &geometry, &mut warnings)?;
-        if let Some(tr) = &tracking {
-            // every block reads the Morse function at the tracking error
-            geometry.morse = tr.morse;
-            geometry.dv = tr.dv.clone();
-        }
+        let mut base = Base::derive(system, options)?;
         let requested = options
             .route
             .or(RouteKind::requested(system.options.projection));
-        let closed = if geometry.metric_invertible {
-            ClosedForms::try_new(&mut ctx, &geometry.g, &geometry.a)
-        } else {
-            None
-        };
-        if requested == Some(RouteKind::Closed) && closed.is_none() {
-            let span = system.metric.span();
-            let mut d = ModelError::ClosedFormUnavailable { span }.to_diagnostic();
-            if !geometry.metric_invertible {
-                d = d.with_note("the metric is degenerate: the closed form needs G⁻¹");
-            }
-            return Err(vec![d]);
-        }
-        let defaults: Vec<(Id, f64)> = syms
-            .params
-            .iter()
-            .zip(&system.params)
-            .map(|(s, p)| (*s, p.default.to_f64()))
-            .collect();
-        let nonzero = |ctx: &Ctx, e: Id| {
-            let x = ctx.eval(e, &|s| {
-                defaults
-                    .iter()
-                    .find(|(t, _)| *t == s)
-                    .map_or(f64::NAN, |(_, x)| *x)
-            });
-            x.is_finite() && x != 0.0
-        };
-        let elimination = Elimination::try_new(&mut ctx, &geometry.a, &nonzero);
-        if requested == Some(RouteKind::Reduced) && elimination.is_none() {
-            let d = Diagnostic::error(nhpid_spec::codes::REDUCED_ROUTE_UNAVAILABLE, "the reduced projection route needs a constraint with a constant pivot", system.name_span)
-                .with_note("no constraint has a coefficient that is a nonzero constant (or a parameter) on a velocity")
-                .with_help("choose the `kkt` or `auto` route (`option projection` in the spec, `--route` on the command line)");
-            return Err(vec![d]);
-        }
-        // Errors so far are the spec's; the basis search's own (a simplification overflowing)
-        // only mean there is no null-space candidate.
-        if let Some(err) = ctx.take_error() {
-            return Err(vec![symbolic_error(system, &err)]);
-        }
-        let basis =
-            crate::nullspace::Basis::try_new(&mut ctx, &geometry.a, elimination.as_ref(), &nonzero);
-        let basis = match ctx.take_error() {
-            None => basis,
-            Some(err) if requested == Some(RouteKind::NullSpace) => {
-                return Err(vec![symbolic_error(system, &err)]);
-            }
-            Some(_) => None,
-        };
-        if requested == Some(RouteKind::NullSpace) && basis.is_none() {
-            let d = Diagnostic::error(nhpid_spec::codes::NULL_SPACE_ROUTE_UNAVAILABLE, "the null-space projection route needs a symbolic basis of the distribution", system.name_span)
-                .with_note("every constraint must be solvable for a velocity through a constant (or parameter) pivot, or have exactly two coefficients (a, b) with a² + b² constant, like sin θ·dx − cos θ·dy")
-                .with_help(&format!("choose {} (`option projection` in the spec, `--route` on the command line)", available_routes(closed.is_some(), elimination.is_some())));
-            return Err(vec![d]);
-        }
-        let allowed = |r: RouteKind| requested.is_none() || requested == Some(r);
-        // The recursive route: the reduced elimination, the right-hand side through the rates
-        // of the spec's `let`s (built last, so the other routes' symbols keep their numbers).
-        let recursive = match (&elimination, &tracking) {
-            (Some(e), None) if allowed(RouteKind::Recursive) => {
-                let lets = crate::let_rates::LetRates::try_new(&mut ctx, system, &syms, &frame);
-                // the same items were lowered for the matrices already, so a lowering error
-                // here is unexpected; it is reported only when the route is asked for
-                geometry.lets = match lets {
-                    Ok(lets) => lets,
-                    Err(err) if requested == Some(RouteKind::Recursive) => {
-                        return Err(vec![err.to_diagnostic()]);
-                    }
-                    Err(_) => None,
-                };
-                geometry.lets.as_ref().map(|_| e.clone())
-            }
-            _ => None,
-        };
-        if requested == Some(RouteKind::Recursive) && recursive.is_none() {
-            let why = if tracking.is_some() {
-                "a system with a `reference` (the tracking law is built on the other routes)"
-            } else if elimination.is_none() {
-                "no constraint has a coefficient that is a nonzero constant (or a parameter) on a velocity"
-            } else {
-                "its `let`s give the system no structure to recurse through: the route needs a `kinetic` energy on `R`/`S1` factors, quadratic over the rates of the spec's `let`s, with the rate `dot(L)` of a `let` `L` in it or in a constraint"
-            };
-            let d = Diagnostic::error(nhpid_spec::codes::RECURSIVE_ROUTE_UNAVAILABLE, "the recursive projection route is not available for this system", system.name_span)
-                .with_note(why)
-                .with_help("choose another route (`option projection` in the spec, `--route` on the command line)");
-            return Err(vec![d]);
-        }
-        let mut candidates = Vec::new();
-        if let (true, Some(c)) = (allowed(RouteKind::Closed), closed) {
-            candidates.push(Route::Closed(c));
-        }
-        if allowed(RouteKind::Kkt) {
-            candidates.push(Route::Kkt);
-        }
-        if let (true, Some(e)) = (allowed(RouteKind::Reduced), elimination) {
-            candidates.push(Route::Reduced(e));
-        }
-        if let (true, Some(b)) = (allowed(RouteKind::NullSpace), basis) {
-            candidates.push(Route::NullSpace(b));
-        }
-        if let Some(e) = recursive {
-            candidates.push(Route::Recursive(e));
-        }
-        // An arithmetic error before any route is built is the spec's, located at its item.
-        if let Some(err) = ctx.take_error() {
-            return Err(vec![symbolic_error(system, &err)]);
-        }
-        // Each candidate's right-hand side, built once: the chosen one is the model's `rhs`. A
-        // candidate whose derivation fails (exact arithmetic overflowed) is dropped: a route
-        // nobody asked for never refuses the spec. Only a forced route's failure is an error.
-        let forced = candidates.len() == 1;
-        let mut route_costs = Vec::new();
-        let mut rhs_blocks = Vec::new();
-        let mut rhs_programs = Vec::new();
-        let mut built = Vec::new();
-        for route in candidates {
-            let rhs = Builder {
-                ctx: &mut ctx,
-                geo: &geometry,
-                route: &route,
-                frame: &frame,
-                syms: &syms,
-                tracking: tracking.as_ref(),
-                shared: None,
-            }
-            .rhs();
-            if let Some(err) = ctx.take_error() {
-                if forced {
-                    let d = symbolic_error(system, &err).with_note(&format!(
-                        "while deriving the closed loop on the {} route",
-                        route.kind().name()
-                    ));
-                    return Err(vec![d]);
-                }
-                continue;
-            }
-            // Factored here (`factor_common` is idempotent, so the final pass over the blocks
-            // leaves it as costed): the emitted right-hand side is the one costed.
-            let rhs = factored(&mut ctx, rhs, !options.keep_flat_sums).without_dead_values(&ctx);
-            // One CSE per candidate: both costs read it, and the chosen one is kept for the
-            // emitter (`Model::program`).
-            let program = block_program(&ctx, &syms, &rhs);
-            let cost = block_cost(program.as_ref().ok(), &rhs);
-            route_costs.push(RouteCost {
-                route: route.kind(),
-                program_flops: cost.0,
-                solve_flops: cost.1,
-                estimate: weighed(program.as_ref().ok(), &rhs, &options.cost),
-            });
-            rhs_blocks.push(rhs);
-            rhs_programs.push(program);
-            built.push(route);
-        }
-        let mut candidates = built;
-        if candidates.is_empty() {
-            // every unforced candidate failed (the KKT route among them): report why
-            let d = Diagnostic::error(
-                nhpid_spec::codes::SYMBOLIC,
-                "exact arithmetic failed on every projection route",
-                system.name_span,
-            );
-            return Err(vec![d]);
-        }
-        let best = (0..candidates.len())
-            .min_by_key(|&i| {
-                let c = &route_costs[i];
-                (c.estimate, c.route != RouteKind::Closed)
-            })
-            .expect("the KKT route is always a candidate unless another was forced");
-        let chosen = candidates.swap_remove(best);
-        let divisors = chosen.divisors();
-        let rhs = rhs_blocks.swap_remove(best);
-        let rhs_program = rhs_programs.swap_remove(best);
-        let route = chosen.kind();
-        // One factorisation for every block but `rhs`, which keeps the one it was costed with.
-        let shared = SharedFactor::new(
-            &mut ctx,
-            &chosen,
-            &geometry.g,
-            &geometry.a,
-            geometry.metric_invertible,
-            geometry.lets.as_ref(),
-        );
-        let blocks = Builder {
-            ctx: &mut ctx,
-            geo: &geometry,
-            route: &chosen,
-            frame: &frame,
-            syms: &syms,
-            tracking: tracking.as_ref(),
-            shared: shared.as_ref(),
-        }
-        .all(rhs)
-        .into_iter()
-        .map(|b| match b.kind {
-            BlockKind::Rhs => b,
-            _ => factored(&mut ctx, b, !options.keep_flat_sums).without_dead_values(&ctx),
-        })
-        .collect::<Vec<Block>>();
-        for b in &blocks {
-            for kind in b.callees() {
-                let callee = blocks.iter().find(|c| c.kind == kind);
-                assert!(
-                    callee.is_some_and(|c| c.inputs.iter().all(|g| b.inputs.contains(g))),
-                    "{:?} calls {kind:?}, which must exist and read a subset of its inputs",
-                    b.kind
-                );
-            }
-        }
-        if let Some(err) = ctx.take_error() {
-            return Err(vec![symbolic_error(system, &err)]);
-        }
+        let candidates = crate::choice::prepare(&mut base.prep(system), requested)?;
+        let choice = crate::choice::choose(&mut base, system, candidates, options)?;
+        let blocks = base.blocks(system, &choice, options)?;
         // The chosen `rhs` is the block its program was built from (a test checks the cached
         // program against a fresh one).
-        let seeds = rhs_program
+        let seeds = choice
+            .rhs_program
             .into_iter()
             .map(|p| (BlockKind::Rhs, p))
             .collect();
         let programs = Programs::new(&blocks, seeds);
+        let Base {
+            ctx,
+            syms,
+            frame,
+            geometry,
+            warnings,
+            tracking,
+        } = base;
         Ok(Model {
-            divisors,
+            divisors: choice.route.divisors(),
             system: system.clone(),
             ctx,
             syms,
             frame,
             geometry,
-            route,
-            route_costs,
+            route: choice.route.kind(),
+            route_costs: choice.costs,
             blocks,
             warnings,
             programs,
@@ -487,6 +276,116 @@ impl Model {
     }
 }
 
+/// What every route shares: the arena, the state's symbols, the frame, the lowered and checked
+/// geometry (the tracking error's Morse function on a tracking system) and the checks' warnings.
+pub(crate) struct Base {
+    pub ctx: Ctx,
+    pub syms: StateSymbols,
+    pub frame: Frame,
+    pub geometry: Geometry,
+    pub warnings: Vec<Diagnostic>,
+    pub tracking: Option<Tracking>,
+}
+
+impl Base {
+    /// Lower the system, run the numeric checks (unless skipped) and derive the tracking law.
+    fn derive(system: &System, options: &ModelOptions) -> Result<Base, Vec<Diagnostic>> {
+        let mut ctx = Ctx::new();
+        let syms = StateSymbols::new(&mut ctx, system);
+        let frame = Frame::new(&mut ctx, &syms);
+        let mut geometry =
+            lower_geometry(&mut ctx, system, &syms, &frame).map_err(|e| vec![e.to_diagnostic()])?;
+        let mut warnings = Vec::new();
+        if !options.skip_checks {
+            let report = checks::run(&mut ctx, system, &syms, &geometry)?;
+            geometry.metric_invertible = report.metric_invertible;
+            warnings = report.warnings;
+            let actuated = crate::actuation::check(&mut ctx, system, &syms, &geometry)?;
+            geometry.fully_actuated = actuated.full;
+            warnings.extend(actuated.warnings);
+        }
+        let tracking = tracking(&mut ctx, system, &syms, &frame, &geometry, &mut warnings)?;
+        if let Some(tr) = &tracking {
+            // every block reads the Morse function at the tracking error
+            geometry.morse = tr.morse;
+            geometry.dv = tr.dv.clone();
+        }
+        Ok(Base {
+            ctx,
+            syms,
+            frame,
+            geometry,
+            warnings,
+            tracking,
+        })
+    }
+
+    /// The context routes are prepared in.
+    pub(crate) fn prep<'a>(&'a mut self, system: &'a System) -> crate::route::Prep<'a> {
+        crate::route::Prep::new(
+            &mut self.ctx,
+            system,
+            &self.syms,
+            &self.frame,
+            &mut self.geometry,
+            self.tracking.is_some(),
+        )
+    }
+
+    /// A block builder on `route` (`shared`: the route's shared factorisation).
+    pub(crate) fn builder<'a>(
+        &'a mut self,
+        route: &'a Route,
+        shared: Option<&'a SharedFactor>,
+    ) -> Builder<'a> {
+        Builder {
+            ctx: &mut self.ctx,
+            geo: &self.geometry,
+            route,
+            frame: &self.frame,
+            syms: &self.syms,
+            tracking: self.tracking.as_ref(),
+            shared,
+        }
+    }
+
+    /// Every block on the chosen route, around the `rhs` the choice built and costed; one
+    /// factorisation for every block but `rhs`, which keeps the one it was costed with.
+    fn blocks(
+        &mut self,
+        system: &System,
+        choice: &crate::choice::Choice,
+        options: &ModelOptions,
+    ) -> Result<Vec<Block>, Vec<Diagnostic>> {
+        let shared = SharedFactor::new(&mut self.ctx, &*choice.route, &self.geometry);
+        let built = self
+            .builder(&choice.route, shared.as_ref())
+            .all(choice.rhs.clone());
+        let blocks: Vec<Block> = built
+            .into_iter()
+            .map(|b| match b.kind {
+                BlockKind::Rhs => b,
+                _ => factored(&mut self.ctx, b, !options.keep_flat_sums)
+                    .without_dead_values(&self.ctx),
+            })
+            .collect();
+        for b in &blocks {
+            for kind in b.callees() {
+                let callee = blocks.iter().find(|c| c.kind == kind);
+                assert!(
+                    callee.is_some_and(|c| c.inputs.iter().all(|g| b.inputs.contains(g))),
+                    "{:?} calls {kind:?}, which must exist and read a subset of its inputs",
+                    b.kind
+                );
+            }
+        }
+        match self.ctx.take_error() {
+            Some(err) => Err(vec![symbolic_error(system, &err)]),
+            None => Ok(blocks),
+        }
+    }
+}
+
 /// The tracking ingredients of a system with a `reference`: its motion derived (E0941 where it
 /// cannot be), finite on the checked window (E0944), its feasibility measured (E0942, or W0943
 /// into `warnings`).
@@ -558,7 +457,7 @@ pub(crate) fn block_symbols(syms: &StateSymbols, block: &Block) -> Vec<Id> {
 
 /// `block` with common factors pulled out of its sums ([`Ctx::factor_common`]) when `factor`:
 /// `θ̇·ẋ·c + θ̇·ẏ·s` becomes `θ̇·(ẋ·c + ẏ·s)`, as a hand derivation writes it.
-fn factored(ctx: &mut Ctx, mut block: Block, factor: bool) -> Block {
+pub(crate) fn factored(ctx: &mut Ctx, mut block: Block, factor: bool) -> Block {
     if factor {
         for step in &mut block.plan.steps {
             if let Step::Compute { exprs, .. } = step {
@@ -576,35 +475,12 @@ fn factored(ctx: &mut Ctx, mut block: Block, factor: bool) -> Block {
     block
 }
 
-/// The routes a system has besides the null-space one, as the help of E0915 lists them.
-fn available_routes(closed: bool, reduced: bool) -> String {
-    let mut routes = Vec::new();
-    if closed {
-        routes.push("`closed`");
-    }
-    if reduced {
-        routes.push("`reduced`");
-    }
-    routes.extend(["`kkt`", "`auto`"]);
-    let last = routes.pop().expect("two at least");
-    format!("the {} or {last} route", routes.join(", "))
-}
-
-/// A block's cost under `model` (program and numeric parts weighed by class), from its program
-/// (`None`: it could not be built, which no route choice prefers).
-fn weighed(program: Option<&Program>, block: &Block, model: &CostModel) -> u64 {
-    let program = program
-        .map(|p| model.program(&p.flops()))
-        .unwrap_or(f64::MAX / 4.0);
-    (program + model.numeric(&block.solve_cost())).round() as u64
-}
-
 /// A block's counted flops `(program, numeric)` from its program (`None`: not buildable).
-fn block_cost(program: Option<&Program>, block: &Block) -> (u64, u64) {
+pub(crate) fn block_cost(program: Option<&Program>, block: &Block) -> (u64, u64) {
     flop_cost(program.map(|p| p.flops()).as_ref(), block)
 }
 
-fn flop_cost(flops: Option<&nhpid_sym::FlopCount>, block: &Block) -> (u64, u64) {
+pub(crate) fn flop_cost(flops: Option<&nhpid_sym::FlopCount>, block: &Block) -> (u64, u64) {
     let flops = flops.map_or(u64::MAX / 4, |f| f.total() as u64);
     (flops, block.solve_cost().total())
 }
@@ -714,7 +590,7 @@ fn derivative_error(ctx: &mut Ctx, what: &str, span: nhpid_spec::Span) -> Result
 /// needs), in a fresh context. Runs only on the failure path, so its cost does not matter.
 /// E0910 at the item whose derivation overflows ([`locate_overflow`]), or at the `reference`
 /// of a tracking system (whose derivatives enter every block), or at the system's name.
-fn symbolic_error(system: &System, err: &nhpid_sym::SymError) -> Diagnostic {
+pub(crate) fn symbolic_error(system: &System, err: &nhpid_sym::SymError) -> Diagnostic {
     let (what, span) = locate_overflow(system)
         .or_else(|| {
             let r = system.reference.as_ref()?;

@@ -97,7 +97,7 @@ fn close(what: &str, got: &[f64], want: &[f64], tol: f64) {
 #[test]
 fn wheel_torques_reproduce_the_projected_force_on_every_route() {
     let sys = load("diffdrive.nhpid");
-    for route in [RouteKind::Closed, RouteKind::Kkt] {
+    for route in [RouteKind::CLOSED, RouteKind::KKT] {
         let m = model(&sys, Some(route));
         assert!(m.warnings().is_empty(), "{:?}", m.warnings());
         let e = Eval::new(&m);
@@ -225,7 +225,7 @@ fn dependent_inputs_under_partial_actuation_are_refused() {
 #[test]
 fn the_controller_step_projects_z_and_keeps_z_next_in_d_to_first_order() {
     let sys = load("unicycle.nhpid");
-    for route in [RouteKind::Closed, RouteKind::Kkt] {
+    for route in [RouteKind::CLOSED, RouteKind::KKT] {
         let m = model(&sys, Some(route));
         let e = Eval::new(&m);
         let mut rng = Lcg(3);

@@ -128,7 +128,7 @@ fn an_offset_centre_of_mass_tracking_the_figure_eight_checks_on_every_route() {
             .unwrap_or_else(|d| panic!("{rel}: {d:?}"));
         assert_ne!(
             route,
-            nhpid_model::RouteKind::Closed,
+            nhpid_model::RouteKind::CLOSED,
             "{rel}: the metric is not diagonal"
         );
         assert!(
@@ -136,9 +136,9 @@ fn an_offset_centre_of_mass_tracking_the_figure_eight_checks_on_every_route() {
             "{rel}: kkt, reduced and null-space are all costed ({built})"
         );
         for forced in [
-            nhpid_model::RouteKind::Kkt,
-            nhpid_model::RouteKind::Reduced,
-            nhpid_model::RouteKind::NullSpace,
+            nhpid_model::RouteKind::KKT,
+            nhpid_model::RouteKind::REDUCED,
+            nhpid_model::RouteKind::NULL_SPACE,
         ] {
             let (r, _) = model_within(rel, Some(forced))
                 .unwrap()

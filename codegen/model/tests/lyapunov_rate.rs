@@ -35,7 +35,7 @@ fn retract(m: &nhpid_model::Model, q: &[f64], w: &[f64], h: f64) -> Vec<f64> {
 fn lyapunov_rate_matches_a_central_difference_along_the_flow() {
     for (spec, route) in [
         ("unicycle.nhpid", None),
-        ("unicycle.nhpid", Some(RouteKind::Kkt)),
+        ("unicycle.nhpid", Some(RouteKind::KKT)),
         ("spherical_robot.nhpid", None),
         ("ntrailer/ntrailer_2.nhpid", None),
     ] {

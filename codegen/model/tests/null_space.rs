@@ -9,10 +9,10 @@ use nhpid_model::{BlockInputs, BlockKind, Evaluator, Model, ModelOptions, RouteK
 #[track_caller]
 fn assert_agrees_with_kkt(spec_label: &str, sys: &nhpid_spec::System, count: usize, tol: f64) {
     let (ns, kkt) = (
-        model(sys, Some(RouteKind::NullSpace)),
-        model(sys, Some(RouteKind::Kkt)),
+        model(sys, Some(RouteKind::NULL_SPACE)),
+        model(sys, Some(RouteKind::KKT)),
     );
-    assert_eq!(ns.route(), RouteKind::NullSpace);
+    assert_eq!(ns.route(), RouteKind::NULL_SPACE);
     assert_blocks_agree(
         &format!("{spec_label} nullspace vs kkt"),
         &ns,
@@ -52,11 +52,11 @@ fn the_null_space_route_agrees_on_the_larger_trailers_too() {
 fn the_routes_agree_on_the_16_and_32_trailers() {
     for n in [16, 32] {
         let sys = load_src(&nhpid_spec::ntrailer::spec(n));
-        let kkt = model(&sys, Some(RouteKind::Kkt));
+        let kkt = model(&sys, Some(RouteKind::KKT));
         for route in [
-            RouteKind::NullSpace,
-            RouteKind::Reduced,
-            RouteKind::Recursive,
+            RouteKind::NULL_SPACE,
+            RouteKind::REDUCED,
+            RouteKind::RECURSIVE,
         ] {
             let m = model(&sys, Some(route));
             assert_eq!(m.route(), route);
@@ -71,7 +71,7 @@ const SLIDER: &str = "system Slider {\n    space x: R, y: R, theta: S1, s: R;\n 
 #[test]
 fn a_degenerate_metric_positive_on_d_works_through_the_basis() {
     let sys = load_src(SLIDER);
-    let m = model(&sys, Some(RouteKind::NullSpace));
+    let m = model(&sys, Some(RouteKind::NULL_SPACE));
     assert!(!m.geometry().metric_invertible);
     let ev = Evaluator::new(&m).unwrap();
     let p = defaults(&m).0;
@@ -92,7 +92,7 @@ fn a_degenerate_metric_positive_on_d_works_through_the_basis() {
             disturbance: &[0.0; 4],
             ..Default::default()
         };
-        let kkt = model(&sys, Some(RouteKind::Kkt));
+        let kkt = model(&sys, Some(RouteKind::KKT));
         let ek = Evaluator::new(&kkt).unwrap();
         let (a, b) = (
             eval(&ev, BlockKind::Rhs, &inputs),
@@ -122,14 +122,14 @@ fn no_basis_means_no_null_space_route() {
     assert!(
         auto.route_costs()
             .iter()
-            .all(|c| c.route != RouteKind::NullSpace),
+            .all(|c| c.route != RouteKind::NULL_SPACE),
         "{:?}",
         auto.route_costs()
     );
     let err = Model::new(
         &sys,
         &ModelOptions {
-            route: Some(RouteKind::NullSpace),
+            route: Some(RouteKind::NULL_SPACE),
             ..Default::default()
         },
     )
@@ -139,7 +139,7 @@ fn no_basis_means_no_null_space_route() {
     assert!(err[0].message.contains("null-space"), "{}", err[0].message);
     // The help suggests exactly the routes this system has (the ones `auto` weighed).
     let help = err[0].help.clone().unwrap_or_default();
-    for r in RouteKind::ALL {
+    for r in RouteKind::all() {
         let offered = auto.route_costs().iter().any(|c| c.route == r);
         assert_eq!(
             help.contains(&format!("`{}`", r.name())),
@@ -157,10 +157,10 @@ pub const PARAM_PIVOT: &str = "system ParamPivot {\n    space x: R, y: R, theta:
 #[test]
 fn a_parameter_that_zeroes_a_pivot_is_refused_at_run_time() {
     let sys = load_src(PARAM_PIVOT);
-    for route in [None, Some(RouteKind::Reduced), Some(RouteKind::NullSpace)] {
+    for route in [None, Some(RouteKind::REDUCED), Some(RouteKind::NULL_SPACE)] {
         let m = model(&sys, route);
         assert!(
-            matches!(m.route(), RouteKind::Reduced | RouteKind::NullSpace),
+            matches!(m.route(), RouteKind::REDUCED | RouteKind::NULL_SPACE),
             "{:?}",
             m.route_costs()
         );
@@ -173,7 +173,7 @@ fn a_parameter_that_zeroes_a_pivot_is_refused_at_run_time() {
         assert!(err[0].help.as_deref().unwrap_or("").contains("kkt"));
     }
     // The full KKT system divides by nothing symbolic: k = 0 is a valid value there.
-    let kkt = model(&sys, Some(RouteKind::Kkt));
+    let kkt = model(&sys, Some(RouteKind::KKT));
     assert!(kkt.divisors().is_empty());
     assert!(kkt.check_parameters(&[0.0]).is_ok());
 }

@@ -58,7 +58,7 @@ fn assert_routes_agree(spec: &str, a: RouteKind, b: RouteKind, count: usize, tol
 #[test]
 fn closed_and_kkt_routes_give_the_same_numbers() {
     for spec in ["unicycle.nhpid", "spherical_robot.nhpid"] {
-        assert_routes_agree(spec, RouteKind::Closed, RouteKind::Kkt, 100, 1e-11);
+        assert_routes_agree(spec, RouteKind::CLOSED, RouteKind::KKT, 100, 1e-11);
     }
 }
 
@@ -69,7 +69,7 @@ fn reduced_and_full_kkt_routes_give_the_same_numbers() {
         "ntrailer/ntrailer_1.nhpid",
         "ntrailer/ntrailer_5.nhpid",
     ] {
-        assert_routes_agree(spec, RouteKind::Reduced, RouteKind::Kkt, 50, 1e-10);
+        assert_routes_agree(spec, RouteKind::REDUCED, RouteKind::KKT, 50, 1e-10);
     }
 }
 
@@ -82,27 +82,28 @@ fn an_elimination_route_is_chosen_for_trailers_and_is_cheaper() {
         assert!(
             matches!(
                 m.route(),
-                RouteKind::Reduced | RouteKind::NullSpace | RouteKind::Recursive
+                RouteKind::REDUCED | RouteKind::NULL_SPACE | RouteKind::RECURSIVE
             ),
             "N = {n}: {:?}",
             m.route_costs()
         );
+        // The estimate: a route `auto` did not build reports a lower bound of it.
         let cost = |r| {
             m.route_costs()
                 .iter()
                 .find(|c| c.route == r)
                 .unwrap()
-                .total()
+                .estimate
         };
         assert!(
-            cost(m.route()) < cost(RouteKind::Kkt),
+            cost(m.route()) < cost(RouteKind::KKT),
             "N = {n}: {:?}",
             m.route_costs()
         );
         assert!(
             m.route_costs()
                 .iter()
-                .any(|c| c.route == RouteKind::NullSpace),
+                .any(|c| c.route == RouteKind::NULL_SPACE),
             "N = {n}: every trailer has a basis of D: {:?}",
             m.route_costs()
         );
@@ -308,9 +309,9 @@ const DEGENERATE: &str = "// A unicycle carrying a massless slider that its seco
 #[test]
 fn degenerate_metric_positive_on_d_works_through_kkt() {
     let sys = load_src(DEGENERATE);
-    for route in [None, Some(RouteKind::Kkt), Some(RouteKind::Reduced)] {
+    for route in [None, Some(RouteKind::KKT), Some(RouteKind::REDUCED)] {
         let m = model(&sys, route);
-        assert_ne!(m.route(), RouteKind::Closed, "the closed form needs G⁻¹");
+        assert_ne!(m.route(), RouteKind::CLOSED, "the closed form needs G⁻¹");
         assert!(!m.geometry().metric_invertible);
         assert!(
             m.warnings()
@@ -396,7 +397,7 @@ fn forcing_the_closed_route_on_a_trailer_is_an_error() {
     let err = nhpid_model::Model::new(
         &sys,
         &nhpid_model::ModelOptions {
-            route: Some(RouteKind::Closed),
+            route: Some(RouteKind::CLOSED),
             ..Default::default()
         },
     )

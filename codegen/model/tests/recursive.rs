@@ -14,10 +14,10 @@ fn recursive_and_reduced_routes_give_the_same_numbers() {
     ] {
         let sys = load(spec);
         let (a, b) = (
-            model(&sys, Some(RouteKind::Recursive)),
-            model(&sys, Some(RouteKind::Reduced)),
+            model(&sys, Some(RouteKind::RECURSIVE)),
+            model(&sys, Some(RouteKind::REDUCED)),
         );
-        assert_eq!(a.route(), RouteKind::Recursive);
+        assert_eq!(a.route(), RouteKind::RECURSIVE);
         assert_blocks_agree(&format!("{spec} recursive vs reduced"), &a, &b, 50, 1e-10);
     }
 }
@@ -27,8 +27,8 @@ fn recursive_and_reduced_routes_give_the_same_numbers() {
 #[test]
 fn the_twelve_trailer_takes_the_recursive_route_and_agrees_with_reduced() {
     let sys = load("ntrailer/ntrailer_12.nhpid");
-    let (a, b) = (model(&sys, None), model(&sys, Some(RouteKind::Reduced)));
-    assert_eq!(a.route(), RouteKind::Recursive, "{:?}", a.route_costs());
+    let (a, b) = (model(&sys, None), model(&sys, Some(RouteKind::REDUCED)));
+    assert_eq!(a.route(), RouteKind::RECURSIVE, "{:?}", a.route_costs());
     assert_blocks_agree("N = 12 recursive vs reduced", &a, &b, 8, 1e-10);
 }
 
@@ -58,8 +58,8 @@ const CHAIN: &str = "system Chain {
 #[test]
 fn a_general_chain_of_lets_gives_the_matrix_routes_numbers() {
     let sys = load_src(CHAIN);
-    let rec = model(&sys, Some(RouteKind::Recursive));
-    for other in [RouteKind::Reduced, RouteKind::Kkt] {
+    let rec = model(&sys, Some(RouteKind::RECURSIVE));
+    for other in [RouteKind::REDUCED, RouteKind::KKT] {
         let m = model(&sys, Some(other));
         assert_blocks_agree(
             &format!("chain recursive vs {other:?}"),
@@ -84,7 +84,7 @@ fn forcing_the_recursive_route_without_a_structure_is_an_error() {
         let err = nhpid_model::Model::new(
             &sys,
             &nhpid_model::ModelOptions {
-                route: Some(RouteKind::Recursive),
+                route: Some(RouteKind::RECURSIVE),
                 ..Default::default()
             },
         )
@@ -114,7 +114,7 @@ fn the_recursive_right_hand_side_grows_linearly() {
         let (a, b, c) = (flops(6, route), flops(12, route), flops(24, route));
         (c - b) / (b - a)
     };
-    let (rec, red) = (ratio(RouteKind::Recursive), ratio(RouteKind::Reduced));
+    let (rec, red) = (ratio(RouteKind::RECURSIVE), ratio(RouteKind::REDUCED));
     assert!(
         (1.8..2.3).contains(&rec),
         "recursive: increments ratio {rec}"
@@ -129,9 +129,9 @@ fn auto_takes_the_recursive_route_from_three_trailers_on() {
     for n in 1..=6 {
         let m = model(&load_src(&nhpid_spec::ntrailer::spec(n)), None);
         let want = if n >= 3 {
-            RouteKind::Recursive
+            RouteKind::RECURSIVE
         } else {
-            RouteKind::NullSpace
+            RouteKind::NULL_SPACE
         };
         assert_eq!(m.route(), want, "N = {n}: {:?}", m.route_costs());
     }
@@ -144,5 +144,5 @@ fn the_spec_option_asks_for_the_recursive_route() {
         .replace("    gains", "    option projection = recursive;\n    gains");
     assert!(src.contains("option projection = recursive;"));
     let m = model(&load_src(&src), None);
-    assert_eq!(m.route(), RouteKind::Recursive);
+    assert_eq!(m.route(), RouteKind::RECURSIVE);
 }

@@ -49,11 +49,11 @@ fn auto_choosing_kkt_builds_no_block_on_the_reduced_elimination() {
     assert!(
         m.route_costs()
             .iter()
-            .any(|c| c.route == RouteKind::Reduced),
+            .any(|c| c.route == RouteKind::REDUCED),
         "the reduced route is a candidate: {:?}",
         m.route_costs()
     );
-    assert_eq!(m.route(), RouteKind::Kkt, "{:?}", m.route_costs());
+    assert_eq!(m.route(), RouteKind::KKT, "{:?}", m.route_costs());
     assert!(
         !uses_reduced(&m),
         "the header says kkt but blocks use the reduced solver: {:?}",
@@ -64,10 +64,10 @@ fn auto_choosing_kkt_builds_no_block_on_the_reduced_elimination() {
 #[test]
 fn every_forced_route_is_the_route_of_every_block() {
     let sys = load("spherical_robot.nhpid");
-    for route in [RouteKind::Closed, RouteKind::Kkt, RouteKind::Reduced] {
+    for route in [RouteKind::CLOSED, RouteKind::KKT, RouteKind::REDUCED] {
         let m = model(&sys, Some(route));
         assert_eq!(m.route(), route);
-        assert_eq!(uses_reduced(&m), route == RouteKind::Reduced, "{route:?}");
+        assert_eq!(uses_reduced(&m), route == RouteKind::REDUCED, "{route:?}");
     }
 }
 
@@ -75,7 +75,7 @@ fn every_forced_route_is_the_route_of_every_block() {
 #[test]
 fn route_names_are_the_spec_vocabulary() {
     use nhpid_spec::ProjectionRoute;
-    for r in RouteKind::ALL {
+    for r in RouteKind::all() {
         assert_eq!(r.name().parse::<RouteKind>(), Ok(r));
         assert!(
             RouteKind::requested(nhpid_spec::vocab::projection_route(r.name()).unwrap()) == Some(r)

@@ -51,6 +51,6 @@ fn no_shipped_block_cancels_itself() {
     ] {
         let sys = load(spec);
         assert_clean(&model(&sys, None), spec);
-        assert_clean(&model(&sys, Some(RouteKind::Kkt)), spec);
+        assert_clean(&model(&sys, Some(RouteKind::KKT)), spec);
     }
 }

@@ -43,8 +43,8 @@ fn rebuilds(b: &Block, label: &str) -> bool {
 /// reduced metric).
 fn factor_label(route: RouteKind) -> &'static str {
     match route {
-        RouteKind::Reduced | RouteKind::Recursive => "rkkt",
-        RouteKind::NullSpace => "basis",
+        RouteKind::REDUCED | RouteKind::RECURSIVE => "rkkt",
+        RouteKind::NULL_SPACE => "basis",
         other => panic!("no shared factorisation on {other:?}"),
     }
 }
@@ -95,10 +95,10 @@ fn assert_shared(what: &str, m: &Model) {
 fn the_numeric_routes_factorise_once_for_every_block_but_rhs() {
     // (spec, route, whether `auto` picks it; else it is forced)
     for (spec, route, auto) in [
-        ("spherical_robot.nhpid", RouteKind::Reduced, true),
-        ("ntrailer/ntrailer_3.nhpid", RouteKind::Reduced, false),
-        ("ntrailer/ntrailer_3.nhpid", RouteKind::Recursive, true),
-        ("ntrailer/ntrailer_1.nhpid", RouteKind::NullSpace, true),
+        ("spherical_robot.nhpid", RouteKind::REDUCED, true),
+        ("ntrailer/ntrailer_3.nhpid", RouteKind::REDUCED, false),
+        ("ntrailer/ntrailer_3.nhpid", RouteKind::RECURSIVE, true),
+        ("ntrailer/ntrailer_1.nhpid", RouteKind::NULL_SPACE, true),
     ] {
         let m = model(&load(spec), (!auto).then_some(route));
         assert_eq!(m.route(), route, "{spec}");
@@ -113,10 +113,10 @@ fn the_numeric_routes_factorise_once_for_every_block_but_rhs() {
 fn routes_without_a_factorisation_to_share_have_no_helper() {
     for (spec, route) in [
         ("unicycle.nhpid", None),
-        ("spherical_robot.nhpid", Some(RouteKind::Kkt)),
-        ("spherical_robot.nhpid", Some(RouteKind::Closed)),
+        ("spherical_robot.nhpid", Some(RouteKind::KKT)),
+        ("spherical_robot.nhpid", Some(RouteKind::CLOSED)),
         // The unicycle's reduced metric is the parameter `m`: divided by in place.
-        ("unicycle.nhpid", Some(RouteKind::NullSpace)),
+        ("unicycle.nhpid", Some(RouteKind::NULL_SPACE)),
     ] {
         let m = model(&load(spec), route);
         assert!(
@@ -136,7 +136,7 @@ fn routes_without_a_factorisation_to_share_have_no_helper() {
 #[test]
 fn a_numeric_factorisation_is_shared_as_its_matrix() {
     let sys = load_src(SLIDER);
-    let m = model(&sys, Some(RouteKind::Reduced));
+    let m = model(&sys, Some(RouteKind::REDUCED));
     assert!(!m.geometry().metric_invertible);
     assert_shared("slider", &m);
     let helper = m.block(BlockKind::ProjectionFactor).unwrap();
@@ -150,7 +150,7 @@ fn a_numeric_factorisation_is_shared_as_its_matrix() {
         "each caller factorises the shared matrix"
     );
     // The same numbers as the full KKT system's, helper or not.
-    let kkt = model(&sys, Some(RouteKind::Kkt));
+    let kkt = model(&sys, Some(RouteKind::KKT));
     assert_blocks_agree("slider reduced vs kkt", &m, &kkt, 20, 1e-9);
 }
 
@@ -162,7 +162,7 @@ fn shared_and_full_systems_give_the_same_numbers() {
         "ntrailer/ntrailer_1.nhpid",
     ] {
         let sys = load(spec);
-        let (shared, kkt) = (model(&sys, None), model(&sys, Some(RouteKind::Kkt)));
+        let (shared, kkt) = (model(&sys, None), model(&sys, Some(RouteKind::KKT)));
         assert_blocks_agree(&format!("{spec} shared vs kkt"), &shared, &kkt, 10, 1e-8);
     }
 }

@@ -40,10 +40,10 @@ fn a_constant_reference_at_the_identity_is_regulation_on_every_route() {
         let mut built = 0;
         for route in [
             None,
-            Some(RouteKind::Kkt),
-            Some(RouteKind::Reduced),
-            Some(RouteKind::NullSpace),
-            Some(RouteKind::Closed),
+            Some(RouteKind::KKT),
+            Some(RouteKind::REDUCED),
+            Some(RouteKind::NULL_SPACE),
+            Some(RouteKind::CLOSED),
         ] {
             let opts = nhpid_model::ModelOptions {
                 route,

@@ -61,13 +61,13 @@ fn assert_exact(model: &mut Model, kind: BlockKind, output: &str, want: &[Id]) {
 }
 
 fn unicycle() -> Model {
-    model(&load("unicycle.nhpid"), Some(RouteKind::Closed))
+    model(&load("unicycle.nhpid"), Some(RouteKind::CLOSED))
 }
 
 #[test]
 fn auto_route_is_closed_for_the_unicycle() {
     let m = model(&load("unicycle.nhpid"), None);
-    assert_eq!(m.route(), RouteKind::Closed, "costs: {:?}", m.route_costs());
+    assert_eq!(m.route(), RouteKind::CLOSED, "costs: {:?}", m.route_costs());
 }
 
 #[test]

@@ -116,30 +116,16 @@ pub struct Limit {
     pub value: f64,
 }
 
-/// How the geometry layer computes the projections `P_D`, `P_{D*}`, `P_{D*⊥}`.
+/// How the geometry layer computes the projections `P_D`, `P_{D*}`, `P_{D*⊥}`: its own choice,
+/// or the route of that name (one of the `option projection` values, [`crate::vocab::OPTIONS`];
+/// the geometry layer's route table says what each does and when it exists).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum ProjectionRoute {
-    /// The geometry layer chooses (closed form where `G` is invertible and small enough).
+    /// The geometry layer chooses (the lowest estimated cost).
     #[default]
     Auto,
-    /// Closed-form symbolic `Aᵀ (A G⁻¹ Aᵀ)⁻¹ A G⁻¹`; needs an invertible metric.
-    Closed,
-    /// A numeric solve of the KKT system `[[G, Aᵀ], [A, 0]]`; works for a degenerate metric.
-    Kkt,
-    /// Constraints with a constant (or parameter-only) coefficient on a velocity eliminated
-    /// symbolically, then a numeric solve of the small KKT system that remains; needs at least
-    /// one such constraint.
-    Reduced,
-    /// Every constraint eliminated symbolically (constant pivots, and pairs `a·dx + b·dy` with
-    /// `a² + b²` constant): a basis `S` of `D` and the small positive definite `SᵀGS` solved in
-    /// closed form.
-    NullSpace,
-    /// The reduced route's elimination, with the metric, the constraints and their derivatives
-    /// applied through the rates of the spec's `let`s by recursion instead of as matrices: for
-    /// a chain of bodies written as a chain of `let`s, time linear in its length. Needs a
-    /// `kinetic` energy on `R`/`S1` factors that takes the rate of a `let`, a constant pivot, and
-    /// no `reference`.
-    Recursive,
+    /// The route of this name (`closed`, `kkt`, …).
+    Named(&'static str),
 }
 
 /// A value with the span of the spec text it came from.

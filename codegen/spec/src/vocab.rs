@@ -161,16 +161,15 @@ pub fn option(name: &str) -> Option<&'static OptionInfo> {
     OPTIONS.iter().find(|o| o.name == name)
 }
 
-/// Parses a `projection` option value.
+/// Parses a `projection` option value: `auto`, or one of the route names of [`OPTIONS`].
 pub fn projection_route(value: &str) -> Option<ProjectionRoute> {
+    let routes = option("projection").expect("the projection option").values;
     match value {
         "auto" => Some(ProjectionRoute::Auto),
-        "closed" => Some(ProjectionRoute::Closed),
-        "kkt" => Some(ProjectionRoute::Kkt),
-        "reduced" => Some(ProjectionRoute::Reduced),
-        "nullspace" => Some(ProjectionRoute::NullSpace),
-        "recursive" => Some(ProjectionRoute::Recursive),
-        _ => None,
+        _ => routes
+            .iter()
+            .find(|r| **r == value)
+            .map(|r| ProjectionRoute::Named(r)),
     }
 }
 

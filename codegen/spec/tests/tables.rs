@@ -144,15 +144,15 @@ fn options_reach_the_system() {
     let o = nhpid_spec::load(&src).unwrap().system.options;
     assert_eq!(
         (o.projection, o.compensate_potential),
-        (nhpid_spec::ProjectionRoute::Kkt, false)
+        (nhpid_spec::ProjectionRoute::Named("kkt"), false)
     );
     for (value, route) in [
         ("auto", nhpid_spec::ProjectionRoute::Auto),
-        ("closed", nhpid_spec::ProjectionRoute::Closed),
-        ("kkt", nhpid_spec::ProjectionRoute::Kkt),
-        ("reduced", nhpid_spec::ProjectionRoute::Reduced),
-        ("nullspace", nhpid_spec::ProjectionRoute::NullSpace),
-        ("recursive", nhpid_spec::ProjectionRoute::Recursive),
+        ("closed", nhpid_spec::ProjectionRoute::Named("closed")),
+        ("kkt", nhpid_spec::ProjectionRoute::Named("kkt")),
+        ("reduced", nhpid_spec::ProjectionRoute::Named("reduced")),
+        ("nullspace", nhpid_spec::ProjectionRoute::Named("nullspace")),
+        ("recursive", nhpid_spec::ProjectionRoute::Named("recursive")),
     ] {
         let src = base.replace(
             "    gains",

@@ -429,7 +429,7 @@ mod tests {
         let src = std::fs::read_to_string(crate::block::tests::spec_path("unicycle")).unwrap();
         let sys = nhpid_spec::load(&src).unwrap().system;
         let opts = nhpid_model::ModelOptions {
-            route: Some(nhpid_model::RouteKind::Kkt),
+            route: Some(nhpid_model::RouteKind::KKT),
             ..Default::default()
         };
         let m = Model::new(&sys, &opts).unwrap();
