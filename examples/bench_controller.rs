@@ -14,7 +14,9 @@
 //! — both tables, written as that page (method, machine, date).
 
 mod sim {
-    #![allow(dead_code)]
+    // The generated code's tuple return types (`clippy::type_complexity`) are the emitter's to
+    // change (codegen/emit), and each file's `pub mod unicycle` sits in a `mod unicycle` here.
+    #![allow(dead_code, clippy::type_complexity, clippy::module_inception)]
     pub mod unicycle {
         include!("generated/unicycle.rs");
     }

@@ -13,6 +13,10 @@
 //! counts, differenced, so model building and start-up cancel; JIT compile instructions are
 //! the `--build` mode's count with the JIT minus without. Without valgrind those columns say so.
 
+// The generated code's tuple return types (`clippy::type_complexity`) are the emitter's to
+// change (codegen/emit); allowed in this example, where the committed files are included.
+#![allow(clippy::type_complexity)]
+
 include!("generated/unicycle.rs");
 include!("generated/spherical_robot.rs");
 include!("generated/ntrailer_3.rs");

@@ -10,6 +10,10 @@
 //! cargo run --release --example bench_sweep -- --markdown docs/perf/bench_sweep.md
 //! ```
 
+// The generated code's tuple return types (`clippy::type_complexity`) are the emitter's to
+// change (codegen/emit); allowed in this example, where the committed files are included.
+#![allow(clippy::type_complexity)]
+
 include!("generated/unicycle.rs");
 include!("generated/spherical_robot.rs");
 

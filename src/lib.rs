@@ -24,6 +24,7 @@
 //! ```
 
 #![cfg_attr(not(feature = "runtime"), no_std)]
+#![warn(missing_docs)]
 
 #[cfg(feature = "cli")]
 pub mod analysis;

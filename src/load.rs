@@ -6,8 +6,11 @@ use std::path::Path;
 
 /// A loaded spec: its text, the label used in diagnostics, and its model.
 pub struct Loaded {
+    /// The name diagnostics give the spec (its path, or `<stdin>`).
     pub label: String,
+    /// The spec's text.
     pub source: String,
+    /// The spec's model, built with the options asked for.
     pub model: Model,
     /// Rendered warnings (spec and geometry), empty when there are none.
     pub warnings: String,
@@ -16,16 +19,21 @@ pub struct Loaded {
 /// Why a spec could not be loaded: an unreadable file, or rendered diagnostics.
 #[derive(Debug, thiserror::Error)]
 pub enum LoadError {
+    /// The file could not be read.
     #[error("cannot read `{path}`: {source}")]
     Io {
+        /// The path as given.
         path: String,
+        /// Why.
         source: std::io::Error,
     },
     /// The spec has errors: the rendered diagnostics (file:line:col, carets) and where the
     /// first one points.
     #[error("{rendered}")]
     Spec {
+        /// Every diagnostic, rendered (file:line:col, carets).
         rendered: String,
+        /// Where the first one points, for tools that locate it.
         first: Option<SpecLocation>,
     },
 }
@@ -34,8 +42,11 @@ pub enum LoadError {
 /// primary span's start, as the rendered `--> file:LINE:COLUMN` shows them.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SpecLocation {
+    /// The diagnostic's code.
     pub code: &'static str,
+    /// The line, from 1.
     pub line: usize,
+    /// The column in characters, from 1.
     pub column: usize,
 }
 

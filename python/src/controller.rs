@@ -1,7 +1,7 @@
 //! `nhpid.Controller`: the sampled-data controller, the law the generated standalone controller
 //! runs (`controller_step`, then the anti-windup clamp), on the tape-backed system.
 
-use crate::convert::{array1, first_non_finite, vector};
+use crate::convert::{ArrayPair, array1, first_non_finite, vector};
 use crate::errors::ControlError;
 use nhpid::interp::TapeSystem;
 use nhpid_model::{BlockInputs, BlockKind};
@@ -135,7 +135,7 @@ impl Controller {
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
         dt: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<ArrayPair<'py>> {
         let q = vector("q", q, self.config_len)?;
         let v = vector("v", v, self.dim)?;
         let (gamma, u) = self.step(&q, &v, dt)?;

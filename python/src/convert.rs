@@ -38,6 +38,10 @@ pub fn finite_vector(name: &str, x: &Bound<'_, PyAny>, len: usize) -> PyResult<V
     Ok(v)
 }
 
+/// Two NumPy vectors a method returns together (the closed loop's `(v̇, ż)`, the controller's
+/// `(γ, u)`).
+pub type ArrayPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// A numpy vector.
 pub fn array1<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_vec(py, v)

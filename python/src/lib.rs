@@ -6,6 +6,8 @@
 //! the same library functions the `nhpid` command runs, so defaults, checks, messages and JSON are
 //! the command's own. Long computations release the GIL.
 
+#![warn(missing_docs)]
+
 mod args;
 mod controller;
 mod convert;

@@ -2,7 +2,7 @@
 
 use crate::args;
 use crate::controller::Controller;
-use crate::convert::{array1, finite_vector, from_json, to_py};
+use crate::convert::{ArrayPair, array1, finite_vector, from_json, to_py};
 use crate::errors::{self, SimulationError};
 use crate::trajectory::Trajectory;
 use clap::ValueEnum;
@@ -330,7 +330,7 @@ impl System {
         v: &Bound<'py, PyAny>,
         z: &Bound<'py, PyAny>,
         t: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<ArrayPair<'py>> {
         let (q, v, z) = self.state(q, v, z)?;
         let n = v.len();
         let (mut v_dot, mut z_dot) = (vec![0.0; n], vec![0.0; n]);

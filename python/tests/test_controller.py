@@ -1,5 +1,5 @@
 """`ctl.update` against the generated standalone controller on random states (1e-12): the
-vectors are written by the Rust test `tests/python_controller_vectors.rs`."""
+vectors are written by the Rust test `tests/codegen/python_controller_vectors.rs`."""
 
 import json
 import os
@@ -19,7 +19,7 @@ VECTORS = pathlib.Path(
 def vectors():
     if not VECTORS.exists():
         pytest.fail(
-            f"{VECTORS} is missing: run `cargo test --test python_controller_vectors` first "
+            f"{VECTORS} is missing: run `cargo test --test codegen python_controller_vectors` first "
             "(it writes the generated controllers' outputs)"
         )
     return json.loads(VECTORS.read_text())

@@ -19,26 +19,43 @@ pub enum SimError {
          (tolerance {tol:.1e}·(1 + |w|)); project it onto D = ker A first"
     )]
     NotAdmissible {
+        /// Which vector: `"velocity v₀"` or `"integral error z₀"`.
         what: &'static str,
+        /// `|A(q₀) w|`.
         residual: f64,
+        /// `|w|`.
         norm: f64,
+        /// The relative tolerance it was held to ([`crate::SimOptions::admissibility_tol`]).
         tol: f64,
     },
     /// The state (or a sampled diagnostic, named by `what`) became NaN or infinite.
     #[error("non-finite {what} at t = {t}: {state}")]
     NonFinite {
+        /// What became non-finite (`"state"`, or the diagnostic's name).
         what: &'static str,
+        /// When.
         t: f64,
+        /// The last state, for the report.
         state: Box<State>,
     },
     /// The adaptive step size fell below what the time resolution allows.
     #[error("step size underflow (h = {h:.3e}) at t = {t}: {state}")]
-    StepSizeUnderflow { t: f64, h: f64, state: Box<State> },
+    StepSizeUnderflow {
+        /// When.
+        t: f64,
+        /// The step size the error control asked for.
+        h: f64,
+        /// The state at `t`.
+        state: Box<State>,
+    },
     /// The step budget `max_steps` ran out before `t_end`.
     #[error("maximum number of steps ({max_steps}) reached at t = {t}: {state}")]
     MaxSteps {
+        /// The budget ([`crate::SimOptions::max_steps`]).
         max_steps: u64,
+        /// How far the run got.
         t: f64,
+        /// The state there.
         state: Box<State>,
     },
     /// The sampled-data loop diverged: the controller or the plant failed, or the energy left
@@ -51,8 +68,11 @@ pub enum SimError {
         rate = crate::number::compact(1.0 / period)
     )]
     SampledDiverged {
+        /// The sample period `h`, seconds.
         period: f64,
+        /// The start of the period in which the loop diverged (its end for an energy bound).
         t: f64,
+        /// What gave way: the controller, the plant's integration, or the energy.
         cause: String,
         /// What to change: the rate, or (when commands were clipped) the limits.
         advice: String,
@@ -60,8 +80,11 @@ pub enum SimError {
     /// The system could not evaluate its right-hand side or diagnostics.
     #[error("system error at t = {t}: {source}; state {state}")]
     System {
+        /// The system's error.
         source: SystemError,
+        /// When.
         t: f64,
+        /// The state it failed at.
         state: Box<State>,
     },
 }

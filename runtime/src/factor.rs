@@ -84,6 +84,7 @@ pub struct Axis {
     pub name: String,
     /// The first slot, relative to the factor's.
     pub offset: usize,
+    /// How it is sampled.
     pub shape: AxisShape,
 }
 
@@ -91,7 +92,14 @@ pub struct Axis {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum AxisShape {
     /// One slot, uniform in `[lo, hi]` by default; an angle is compared modulo 2π.
-    Scalar { lo: f64, hi: f64, angle: bool },
+    Scalar {
+        /// The default range's lower end.
+        lo: f64,
+        /// Its upper end.
+        hi: f64,
+        /// Whether the slot is an angle.
+        angle: bool,
+    },
     /// Nine slots holding a rotation matrix (row-major): the whole group by default, or a ball of
     /// rotation vectors (`NAME=0:ANGLE`).
     Rotation,
@@ -129,9 +137,9 @@ impl Axis {
 }
 
 /// A real coordinate.
-pub struct Real;
+pub(crate) struct Real;
 /// An angle.
-pub struct Circle;
+pub(crate) struct Circle;
 
 macro_rules! scalar_ops {
     ($t:ty, $kw:literal, $reduce:expr, $angles:literal, $axis:path) => {

@@ -5,18 +5,22 @@
 //! them. The crate re-exports [`nalgebra`] so that generated code can name it through the
 //! runtime.
 //!
-//! | module | purpose |
+//! The contract, the simulator and its results are items at the crate root; the modules that
+//! stay public are namespaces whose items are named through them:
+//!
+//! | at the root / module | purpose |
 //! |---|---|
-//! | [`system`] | the contract: [`System`], [`Layout`], [`Observation`], [`SystemError`] |
-//! | [`state`] | [`State`] `(q, v, z)`, the retraction and the kinematics `q̇ = Σ v_a X_a(q)` |
-//! | [`factor`] | [`KindOps`](factor::KindOps): each factor kind's operations (retraction, kinematics, outputs) |
+//! | [`System`], [`Layout`], [`Observation`], [`SystemError`], [`KINDS`] | the contract a closed loop implements |
+//! | [`State`], [`retract`], [`config_rate`], [`reduce_angles`] | the state `(q, v, z)`, the retraction and the kinematics `q̇ = Σ v_a X_a(q)` |
+//! | [`KindOps`], [`AxisShape`] | each factor kind's operations (retraction, kinematics, outputs, sampling axes) |
 //! | [`so3`], [`se2`], [`se3`] | the groups: `hat`, `vee`, `exp` (Rodrigues), `log`, `rotvec`, `orthogonality_error`; SE(2) and SE(3) `exp`, `compose`, `inverse` |
-//! | [`method`] | [`Method`]: `Rk4`, `Dopri5` (adaptive, dense output), `Lie4` (CF4 on SO(3)) |
-//! | [`options`], [`mod@simulate`] | [`SimOptions`] and the entry point [`simulate()`] |
-//! | [`trajectory`], [`error`] | results ([`Trajectory`], [`Sample`], [`Stats`]) and [`SimError`] |
-//! | [`json`], [`table`], [`plot`] | JSON (schema in [`json`]), CSV, SVG plots |
+//! | [`Method`], [`SimOptions`], [`simulate()`] | the integrators (`Rk4`, `Dopri5` adaptive with dense output, `Lie4` CF4 on SO(3)) and the entry point |
+//! | [`Trajectory`], [`Sample`], [`Stats`], [`SimError`] | results |
+//! | [`SampledSystem`], [`simulate_sampled`], [`Saturation`] | the sampled-data loop with actuator limits ([`saturation`]: the clipping rule) |
+//! | [`json`], [`table`], [`plot`], [`number`] | JSON (schema in [`json`]), CSV, SVG plots, number formatting |
 //! | [`generated`] | the helpers generated simulation modules call (`fixed`, `rows`, `finite`, `lu`, `solve`, the `System` adapters) |
 //! | [`reference`](mod@reference) | hand-written [`HandUnicycle`](crate::reference::HandUnicycle) and [`HandSphere`](crate::reference::HandSphere) |
+//! | [`forward_system!`] | the methods a wrapper of a [`System`] passes on |
 //!
 //! ```
 //! use nhpid_runtime::{simulate, SimOptions, State, System, reference::HandUnicycle};
@@ -28,47 +32,51 @@
 //! let _json = nhpid_runtime::json::to_string(&traj);
 //! ```
 
-pub mod error;
-pub mod factor;
+#![warn(missing_docs)]
+
 pub mod generated;
 pub mod json;
-pub mod method;
 pub mod number;
-pub mod options;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod reference;
-pub mod sampled;
 pub mod saturation;
 pub mod se2;
 pub mod se3;
-pub mod simulate;
 pub mod so3;
-pub mod state;
-pub mod system;
 #[cfg(feature = "csv")]
 pub mod table;
-pub mod trajectory;
 
 mod dopri5;
+mod error;
+mod factor;
+mod forward;
 mod lie4;
+mod method;
+mod options;
 mod rhs;
 mod rk4;
+mod sampled;
+mod simulate;
+mod state;
+mod system;
+mod trajectory;
 
 pub use nalgebra;
 
 pub use error::SimError;
+pub use factor::{Axis, AxisShape, rotation_distance, wrap_angle};
 pub use method::Method;
-pub use options::SimOptions;
+pub use options::{DEFAULT_SAMPLES, SimOptions};
 pub use sampled::{
     GROWTH, SampleOutput, SampledOptions, SampledReport, SampledSystem, Saturation,
     closed_loop_energy, controller_sample, proportional_gain, simulate_open_loop, simulate_sampled,
     simulate_sampled_report,
 };
-pub use simulate::simulate;
-pub use state::State;
+pub use simulate::{simulate, tracking_error};
+pub use state::{State, config_rate, reduce_angles, retract};
 pub use system::{
-    FactorKind, FactorLayout, FactorSpan, KindOps, Layout, LyapunovConstants, Observation, System,
-    SystemError,
+    FactorKind, FactorLayout, FactorSpan, KINDS, KindOps, Layout, LyapunovConstants, Observation,
+    System, SystemError,
 };
 pub use trajectory::{Sample, Stats, Trajectory};

@@ -59,6 +59,7 @@ impl<'a> SimOptions<'a> {
         }
     }
 
+    /// These report times ([`SimOptions::at`]).
     pub fn with_at(mut self, at: Vec<f64>) -> Self {
         self.at = at;
         self
@@ -70,37 +71,44 @@ impl<'a> SimOptions<'a> {
         self
     }
 
+    /// This integrator instead of the layout's default.
     pub fn with_method(mut self, method: Method) -> Self {
         self.method = Some(method);
         self
     }
 
+    /// The fixed-step methods' largest step ([`SimOptions::dt`]).
     pub fn with_dt(mut self, dt: f64) -> Self {
         self.dt = dt;
         self
     }
 
+    /// The adaptive method's relative and absolute tolerances.
     pub fn with_tolerances(mut self, rtol: f64, atol: f64) -> Self {
         self.rtol = rtol;
         self.atol = atol;
         self
     }
 
+    /// The step budget ([`SimOptions::max_steps`]).
     pub fn with_max_steps(mut self, max_steps: u64) -> Self {
         self.max_steps = max_steps;
         self
     }
 
+    /// Monitor `W` with these constants ([`SimOptions::lyapunov`]).
     pub fn with_lyapunov(mut self, c: LyapunovConstants) -> Self {
         self.lyapunov = Some(c);
         self
     }
 
+    /// Call `f` with the time at each report time.
     pub fn with_progress(mut self, f: &'a dyn Fn(f64)) -> Self {
         self.progress = Some(f);
         self
     }
 
+    /// The admissibility tolerance of `v₀` and `z₀` ([`SimOptions::admissibility_tol`]).
     pub fn with_admissibility_tol(mut self, tol: f64) -> Self {
         self.admissibility_tol = tol;
         self

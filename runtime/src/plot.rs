@@ -21,13 +21,18 @@ use crate::trajectory::Trajectory;
 /// A plot could not be drawn or saved.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
+    /// The plotting library failed.
     #[error("drawing failed: {0}")]
     Draw(String),
+    /// The plot needs a series the trajectory does not have (e.g. `W` without constants).
     #[error("the trajectory has no {0}")]
     Missing(&'static str),
+    /// The file could not be written.
     #[error("writing {path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// Why.
         source: std::io::Error,
     },
 }

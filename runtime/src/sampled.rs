@@ -16,7 +16,7 @@ use crate::error::SimError;
 use crate::options::SimOptions;
 use crate::simulate::simulate;
 use crate::state::State;
-use crate::system::{Layout, LyapunovConstants, Observation, System, SystemError};
+use crate::system::{LyapunovConstants, Observation, System, SystemError};
 use crate::trajectory::{Stats, Trajectory};
 
 /// What the sampled-data loop and the open-loop plant need beyond [`System`]. The tape-backed
@@ -60,6 +60,7 @@ pub trait SampledSystem: System {
 /// [`crate::saturation`]) unless `anti_windup` is off.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Saturation {
+    /// `(command index, limit)` pairs; a command without one is unlimited.
     pub limits: Vec<(usize, f64)>,
     /// Hold the integral state while a saturated command would be driven further (default on;
     /// off only to show what wind-up does).
@@ -91,8 +92,11 @@ impl Saturation {
 /// sample and which commands saturated.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SampleOutput {
+    /// The control covector `γ`, frame components.
     pub gamma: Vec<f64>,
+    /// The actuator commands (empty without inputs), clipped to the limits.
     pub u: Vec<f64>,
+    /// The integral state for the next sample.
     pub z_next: Vec<f64>,
     /// One flag per command (`u` with inputs, else `γ`): clipped at this sample.
     pub saturated: Vec<bool>,
@@ -170,26 +174,29 @@ struct Held<'s, S: SampledSystem + ?Sized> {
     t0: f64,
 }
 
+impl<'s, S: SampledSystem + ?Sized> Held<'s, S> {
+    /// The plant over a period that starts at `t0`, under the commands of one controller
+    /// sample. With inputs the plant is driven by the commands `u`, so the applied covector is
+    /// zero; `control` reports the controller's `γ` either way.
+    fn commanded(sys: &'s S, out: &SampleOutput, has_inputs: bool, t0: f64) -> Self {
+        let applied = if has_inputs {
+            vec![0.0; out.gamma.len()]
+        } else {
+            out.gamma.clone()
+        };
+        Held {
+            sys,
+            gamma: applied,
+            u: out.u.clone(),
+            control: out.gamma.clone(),
+            t0,
+        }
+    }
+}
+
 impl<S: SampledSystem + ?Sized> System for Held<'_, S> {
-    fn name(&self) -> &str {
-        self.sys.name()
-    }
-    fn layout(&self) -> &Layout {
-        self.sys.layout()
-    }
-    fn params(&self) -> Vec<(String, f64)> {
-        self.sys.params()
-    }
-    fn set_param(&mut self, name: &str, _value: f64) -> Result<(), SystemError> {
-        Err(SystemError::UnknownParam {
-            name: name.to_string(),
-            known: "none (the held plant is read-only)".into(),
-        })
-    }
-    fn disturbance(&self) -> Vec<f64> {
-        self.sys.disturbance()
-    }
-    fn set_disturbance(&mut self, _frame_index: usize, _value: f64) {}
+    crate::forward_system!(sys: name, layout, params, disturbance, lyapunov, constraint_apply,
+        potential_energy, read_only("the held plant"));
     fn rhs(
         &self,
         q: &[f64],
@@ -231,21 +238,6 @@ impl<S: SampledSystem + ?Sized> System for Held<'_, S> {
     ) -> Result<f64, SystemError> {
         self.sys.lyapunov_at(self.t0 + t, q, v, z, c)
     }
-    fn lyapunov(
-        &self,
-        q: &[f64],
-        v: &[f64],
-        z: &[f64],
-        c: &LyapunovConstants,
-    ) -> Result<f64, SystemError> {
-        self.sys.lyapunov(q, v, z, c)
-    }
-    fn constraint_apply(&self, q: &[f64], w: &[f64], out: &mut [f64]) {
-        self.sys.constraint_apply(q, w, out)
-    }
-    fn potential_energy(&self, q: &[f64]) -> Result<f64, SystemError> {
-        self.sys.potential_energy(q)
-    }
     fn actuator_commands(&self, _: &[f64], _: &[f64], _: &[f64]) -> Result<Vec<f64>, SystemError> {
         Ok(self.u.clone())
     }
@@ -256,6 +248,7 @@ impl<S: SampledSystem + ?Sized> System for Held<'_, S> {
 pub struct SampledOptions {
     /// Sample rate in Hz (the period is `h = 1 / rate`).
     pub rate: f64,
+    /// The actuator limits and anti-windup.
     pub saturation: Saturation,
     /// The loop counts as diverged when the kinetic energy exceeds this (a finite state that
     /// has left every physical scale; default 1e12).
@@ -289,6 +282,8 @@ pub fn proportional_gain<S: System + ?Sized>(sys: &S) -> f64 {
 }
 
 impl SampledOptions {
+    /// Sampling at `rate` Hz without limits, diverged at a kinetic energy of 1e12, unbounded
+    /// by a continuous run.
     pub fn new(rate: f64) -> Self {
         SampledOptions {
             rate,
@@ -358,16 +353,7 @@ pub fn simulate_sampled_report<S: SampledSystem + ?Sized>(
     let n = layout.dim();
     let k = sys.input_names().len();
     let width = if k > 0 { k } else { n };
-    if let Some(&(i, l)) = sampled
-        .saturation
-        .limits
-        .iter()
-        .find(|(i, l)| *i >= width || !(*l >= 0.0))
-    {
-        return Err(SimError::Invalid(format!(
-            "saturation limit {l} on command {i}: limits must be non-negative, on one of {width} commands"
-        )));
-    }
+    check_limits(&sampled.saturation, width)?;
     let at = opts.report_times();
     let t_end = opts.t_end;
     let periods = (t_end / h * (1.0 - 1e-12)).ceil().max(1.0) as u64;
@@ -384,7 +370,8 @@ pub fn simulate_sampled_report<S: SampledSystem + ?Sized>(
     let ceiling = sampled.energy_bound.map(|b| GROWTH * b.max(1e-9));
     for p in 0..periods {
         let t0 = p as f64 * h;
-        let t1 = if p + 1 == periods {
+        let last_period = p + 1 == periods;
+        let t1 = if last_period {
             t_end
         } else {
             (p + 1) as f64 * h
@@ -395,30 +382,9 @@ pub fn simulate_sampled_report<S: SampledSystem + ?Sized>(
             cause,
             advice: advice(saturated),
         };
-        controller_sample(
-            sys,
-            t0,
-            &state.q,
-            &state.v,
-            &state.z,
-            h,
-            &limits,
-            sampled.saturation.anti_windup,
-            &mut out,
-        )
-        .map_err(|e| diverged(format!("the controller failed: {e}"), &saturated_time))?;
-        if !out
-            .gamma
-            .iter()
-            .chain(&out.u)
-            .chain(&out.z_next)
-            .all(|x| x.is_finite())
-        {
-            return Err(diverged(
-                "the controller's output is not finite".into(),
-                &saturated_time,
-            ));
-        }
+        let anti_windup = sampled.saturation.anti_windup;
+        sample_commands(sys, t0, &state, h, &limits, anti_windup, &mut out)
+            .map_err(|cause| diverged(cause, &saturated_time))?;
         for (time, _) in saturated_time
             .iter_mut()
             .zip(&out.saturated)
@@ -426,36 +392,8 @@ pub fn simulate_sampled_report<S: SampledSystem + ?Sized>(
         {
             *time += t1 - t0;
         }
-        // With inputs the plant is driven by the commands `u`, so the applied covector is zero;
-        // `control` reports the controller's `γ` either way.
-        let control = out.gamma.clone();
-        let applied = if k > 0 {
-            vec![0.0; n]
-        } else {
-            out.gamma.clone()
-        };
-        let held = Held {
-            sys,
-            gamma: applied,
-            u: out.u.clone(),
-            control,
-            t0,
-        };
-        // Report times in [t0, t1) (and t1 itself in the last period), relative to t0: a sample
-        // at an instant carries the command issued there.
-        let last_period = p + 1 == periods;
-        let mut inner_at = Vec::new();
-        let mut reported = Vec::new();
-        while next < at.len() && (at[next] < t1 || (last_period && at[next] <= t1)) {
-            inner_at.push((at[next] - t0).clamp(0.0, t1 - t0));
-            reported.push(at[next]);
-            next += 1;
-        }
-        let end_reported = inner_at.last() == Some(&(t1 - t0));
-        if !end_reported {
-            inner_at.push(t1 - t0);
-        }
-        inner_at.dedup();
+        let held = Held::commanded(sys, &out, k > 0, t0);
+        let (inner_at, reported) = period_report_times(&at, &mut next, t0, t1, last_period);
         let mut inner = opts.clone().with_at(inner_at);
         inner.t_end = t1 - t0;
         inner.progress = None;
@@ -494,21 +432,7 @@ pub fn simulate_sampled_report<S: SampledSystem + ?Sized>(
                 &saturated_time,
             ));
         }
-        let energy = closed_loop_energy(&last, kp);
-        if let Some(ceiling) = ceiling.filter(|c| !(energy <= *c)) {
-            return Err(SimError::SampledDiverged {
-                period: h,
-                t: t1,
-                advice: advice(&saturated_time),
-                cause: format!(
-                    "its energy T + k_p·V reached {energy:.3e}, more than {GROWTH} times the \
-                     continuous loop's largest ({:.3e}; V = {:.3e}, |v| = {:.3e})",
-                    ceiling / GROWTH,
-                    last.morse,
-                    norm(&last.state.v)
-                ),
-            });
-        }
+        check_energy(&last, kp, ceiling, h, t1, &saturated_time)?;
         state.q = last.state.q;
         state.v = last.state.v;
         if let Some(f) = opts.progress {
@@ -518,6 +442,7 @@ pub fn simulate_sampled_report<S: SampledSystem + ?Sized>(
     // A final sample at a sample instant carries the command the controller issues there.
     let on_instant = (periods as f64 * h - t_end).abs() <= 1e-9 * t_end;
     if let Some(last) = samples.last_mut().filter(|s| s.t == t_end && on_instant) {
+        let anti_windup = sampled.saturation.anti_windup;
         let ok = controller_sample(
             sys,
             t_end,
@@ -526,7 +451,7 @@ pub fn simulate_sampled_report<S: SampledSystem + ?Sized>(
             &last.state.z,
             h,
             &limits,
-            sampled.saturation.anti_windup,
+            anti_windup,
             &mut out,
         );
         if ok.is_ok() && out.gamma.iter().chain(&out.u).all(|x| x.is_finite()) {
@@ -549,6 +474,109 @@ pub fn simulate_sampled_report<S: SampledSystem + ?Sized>(
         saturated_time,
     };
     Ok((traj, report))
+}
+
+/// The controller's sample at `t0` from `state` into `out`; the cause of the divergence when
+/// it fails or its output (commands, next `z`) is not finite.
+fn sample_commands<S: SampledSystem + ?Sized>(
+    sys: &S,
+    t0: f64,
+    state: &State,
+    h: f64,
+    limits: &[f64],
+    anti_windup: bool,
+    out: &mut SampleOutput,
+) -> Result<(), String> {
+    controller_sample(
+        sys,
+        t0,
+        &state.q,
+        &state.v,
+        &state.z,
+        h,
+        limits,
+        anti_windup,
+        out,
+    )
+    .map_err(|e| format!("the controller failed: {e}"))?;
+    if !out
+        .gamma
+        .iter()
+        .chain(&out.u)
+        .chain(&out.z_next)
+        .all(|x| x.is_finite())
+    {
+        return Err("the controller's output is not finite".into());
+    }
+    Ok(())
+}
+
+/// Saturation limits must be non-negative and name one of the `width` commands.
+fn check_limits(saturation: &Saturation, width: usize) -> Result<(), SimError> {
+    match saturation
+        .limits
+        .iter()
+        .find(|(i, l)| *i >= width || l.is_nan() || *l < 0.0)
+    {
+        Some(&(i, l)) => Err(SimError::Invalid(format!(
+            "saturation limit {l} on command {i}: limits must be non-negative, on one of {width} commands"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// The report times of the period `[t0, t1)` (and `t1` itself in the last period), taken from
+/// `at` from index `next` on (advanced past them): relative to `t0`, with `t1 - t0` appended so
+/// the period is integrated to its end, and the absolute times of the samples to report.
+fn period_report_times(
+    at: &[f64],
+    next: &mut usize,
+    t0: f64,
+    t1: f64,
+    last_period: bool,
+) -> (Vec<f64>, Vec<f64>) {
+    let mut inner_at = Vec::new();
+    let mut reported = Vec::new();
+    while *next < at.len() && (at[*next] < t1 || (last_period && at[*next] <= t1)) {
+        inner_at.push((at[*next] - t0).clamp(0.0, t1 - t0));
+        reported.push(at[*next]);
+        *next += 1;
+    }
+    let end_reported = inner_at.last() == Some(&(t1 - t0));
+    if !end_reported {
+        inner_at.push(t1 - t0);
+    }
+    inner_at.dedup();
+    (inner_at, reported)
+}
+
+/// [`SimError::SampledDiverged`] at the end of the period (`t1`) when the loop's energy left
+/// the continuous loop's bound (`ceiling`, [`SampledOptions::energy_bound`]).
+fn check_energy(
+    last: &crate::trajectory::Sample,
+    kp: f64,
+    ceiling: Option<f64>,
+    h: f64,
+    t1: f64,
+    saturated_time: &[f64],
+) -> Result<(), SimError> {
+    let energy = closed_loop_energy(last, kp);
+    // A NaN energy is beyond any bound.
+    match ceiling.filter(|c| energy.is_nan() || energy > *c) {
+        Some(ceiling) => Err(SimError::SampledDiverged {
+            period: h,
+            t: t1,
+            advice: advice(saturated_time),
+            cause: format!(
+                "its energy T + k_p·V reached {energy:.3e}, more than {GROWTH} times the \
+                 continuous loop's largest ({:.3e}; V = {:.3e}, |v| = {:.3e})",
+                ceiling / GROWTH,
+                last.morse,
+                norm(&last.state.v)
+            ),
+        }),
+        None => Ok(()),
+    }
 }
 
 /// What to change when the loop diverged: with commands clipped, the limits hold the loop

@@ -20,8 +20,11 @@ use crate::system::{FactorKind, Layout};
 /// ```
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct State {
+    /// The configuration, in the layout's slots (a rotation as nine row-major entries).
     pub q: Vec<f64>,
+    /// The frame velocities.
     pub v: Vec<f64>,
+    /// The integral error, frame components like `v`.
     pub z: Vec<f64>,
 }
 
@@ -175,7 +178,7 @@ impl fmt::Display for State {
 /// `s ← s + h·ξ` for scalars, `Q ← Q·exp(hat(h·ω))` for rotations (so `Q` stays on SO(3)).
 ///
 /// ```
-/// use nhpid_runtime::{state::retract, reference::HandSphere, so3, System};
+/// use nhpid_runtime::{retract, reference::HandSphere, so3, System};
 /// let sys = HandSphere::default();
 /// let mut q = nhpid_runtime::State::zeros(sys.layout()).q;
 /// retract(sys.layout(), &mut q, &[0.0, 0.0, 1.0, 2.0, 0.0], 0.5);
@@ -218,7 +221,7 @@ pub fn config_rate(layout: &Layout, q: &[f64], v: &[f64], q_dot: &mut [f64]) {
 /// Functions of an `S1` coordinate are 2π-periodic, so the closed loop does not see it.
 ///
 /// ```
-/// use nhpid_runtime::{state::reduce_angles, reference::HandUnicycle, System};
+/// use nhpid_runtime::{reduce_angles, reference::HandUnicycle, System};
 /// let sys = HandUnicycle::default();
 /// let mut q = vec![1e15, 0.0, 7.0];
 /// reduce_angles(sys.layout(), &mut q);

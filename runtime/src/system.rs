@@ -78,8 +78,11 @@ impl FactorKind {
 /// One factor: its name (`x`, `theta`, `Q`), kind and frame velocity names.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FactorLayout {
+    /// The coordinate or group-element name.
     pub name: String,
+    /// Its kind, which decides its slots, retraction and outputs.
     pub kind: FactorKind,
+    /// Its frame velocities' names, in frame order.
     pub velocities: Vec<String>,
 }
 
@@ -113,12 +116,15 @@ impl From<LayoutFields> for Layout {
 /// Where one factor sits in `q` and in the frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FactorSpan {
+    /// The factor's kind.
     pub kind: FactorKind,
     /// First configuration slot and number of slots.
     pub config: usize,
+    /// Its number of configuration slots.
     pub config_len: usize,
     /// First frame velocity and number of them.
     pub frame: usize,
+    /// Its number of frame velocities.
     pub frame_dim: usize,
     /// A vector space whose slots are its frame coordinates (`R`, `S1`): the retraction is
     /// `q += h·ξ` and `q̇ = v`, done inline without asking the kind.
@@ -163,6 +169,7 @@ impl Layout {
         &self.spans
     }
 
+    /// The factors, in frame order.
     pub fn factors(&self) -> &[FactorLayout] {
         &self.factors
     }
@@ -211,22 +218,41 @@ pub enum SystemError {
     #[error(
         "singular {what} matrix (metric not positive definite on D, or constraints rank deficient)"
     )]
-    Singular { what: &'static str },
+    Singular {
+        /// Which matrix (`"KKT"`, `"metric"`, the block's name).
+        what: &'static str,
+    },
     /// A right-hand side evaluated to NaN or infinity.
     #[error("non-finite value in {what}")]
-    NonFinite { what: &'static str },
+    NonFinite {
+        /// Which result.
+        what: &'static str,
+    },
     /// `set_param` was given a name the system does not have.
     #[error("unknown parameter `{name}`; the system has: {known}")]
-    UnknownParam { name: String, known: String },
+    UnknownParam {
+        /// The name given.
+        name: String,
+        /// The names the system has, comma-separated (for the message).
+        known: String,
+    },
     /// A state slice (`q`, `v`, `z`) of the wrong length for this system.
     #[error("state slice of length {got}, expected {expected}")]
-    Shape { expected: usize, got: usize },
+    Shape {
+        /// The system's length.
+        expected: usize,
+        /// The slice's.
+        got: usize,
+    },
     /// `set_param` named a parameter the generated code holds as a constant (generated with
     /// `option parameters = fixed;` or `nhpid generate --fixed-params`).
     #[error(
         "parameter `{name}` is fixed in this system: it was generated with its parameters as constants (`option parameters = fixed;` or `--fixed-params`); generate it without them to change `{name}`"
     )]
-    FixedParam { name: String },
+    FixedParam {
+        /// The parameter's name.
+        name: String,
+    },
 }
 
 /// Quantities observed at one state, for diagnostics and output.
@@ -247,9 +273,13 @@ pub struct Observation {
 /// Constants `α, β, γ, σ` of the paper's Lyapunov function `W` (eq. `Wdef`).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LyapunovConstants {
+    /// The weight of the cross term `⟨P_D grad V, v⟩`.
     pub alpha: f64,
+    /// The weight of the cross term `⟨z, v⟩`.
     pub beta: f64,
+    /// The weight of the integral error's energy `½⟨z, z⟩`.
     pub gamma: f64,
+    /// The weight of the cross term `⟨P_D grad V, z⟩`.
     pub sigma: f64,
 }
 

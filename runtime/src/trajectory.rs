@@ -6,7 +6,9 @@ use crate::system::Layout;
 /// The state and its diagnostics at one report time.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sample {
+    /// The report time.
     pub t: f64,
+    /// The state at `t`.
     pub state: State,
     /// The Morse function `V(q)`.
     pub morse: f64,
@@ -51,8 +53,11 @@ pub struct Stats {
 pub struct Trajectory {
     /// The system's name ([`System::name`](crate::System::name)).
     pub system: String,
+    /// The state's shape, so that the samples can be read by name.
     pub layout: Layout,
+    /// The states and diagnostics at the report times.
     pub samples: Vec<Sample>,
+    /// What the integrator did.
     pub stats: Stats,
 }
 

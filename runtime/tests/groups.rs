@@ -4,7 +4,7 @@
 
 use approx::assert_relative_eq;
 use nalgebra::{Matrix3, Vector3};
-use nhpid_runtime::system::KINDS;
+use nhpid_runtime::KINDS;
 use nhpid_runtime::{se2, se3, so3};
 
 /// `(x, y, θ)` after unit time at constant body velocity `xi`, by 2000 RK4 steps.

@@ -6,7 +6,7 @@ mod common;
 
 use nalgebra::{DMatrix, DVector};
 use nhpid_runtime::reference::HandSphere;
-use nhpid_runtime::state::retract;
+use nhpid_runtime::retract;
 use nhpid_runtime::{System, so3};
 
 fn levi_civita(i: usize, j: usize, k: usize) -> f64 {

@@ -3,8 +3,8 @@
 mod common;
 
 use nhpid_runtime::reference::{HandSphere, HandUnicycle};
-use nhpid_runtime::state::{config_rate, retract};
 use nhpid_runtime::{SimOptions, State, System, simulate, so3};
+use nhpid_runtime::{config_rate, retract};
 use proptest::prelude::*;
 
 #[test]

@@ -17,12 +17,15 @@ use std::fmt::Write as _;
 /// How [`critical_set`] searches.
 #[derive(Clone, Debug)]
 pub struct CriticalOptions {
+    /// The box of configurations searched.
     pub domain: Domain,
     /// Number of starts, sampled from the domain.
     pub starts: usize,
+    /// The random seed of the starts.
     pub seed: u64,
     /// A point is on `C` when `|P_{D*} dV| ≤ tol`.
     pub tol: f64,
+    /// Levenberg–Marquardt iterations per start.
     pub max_iters: usize,
     /// Singular values of `∂r` below `rank_tol·max(σ_max, 1)` count as zero.
     pub rank_tol: f64,
@@ -47,10 +50,13 @@ impl CriticalOptions {
 pub struct CriticalPoint {
     /// Flat configuration (angles wrapped into `(−π, π]`).
     pub q: Vec<f64>,
+    /// The point in words, for reports.
     pub at: String,
+    /// `|P_{D*} dV|` at the point.
     pub residual: f64,
     /// Local dimension of `C`: `n − rank(∂(P_{D*} dV))`.
     pub dimension: usize,
+    /// `V` at the point.
     pub morse: f64,
     /// `V` does not decrease along `C` near the point (checked by stepping along the tangent
     /// directions of `C` and projecting back onto it).
@@ -62,24 +68,32 @@ pub struct CriticalPoint {
 /// What a scalar coordinate does on the found points.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct CoordinateSummary {
+    /// The coordinate's name.
     pub name: String,
     /// The distinct values, when the coordinate takes at most four (clusters within `1e-6`).
     pub values: Option<Vec<f64>>,
+    /// Its smallest value on the points.
     pub min: f64,
+    /// Its largest.
     pub max: f64,
 }
 
 /// The characterised D-critical set.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct CriticalSet {
+    /// The system's name.
     pub system: String,
+    /// The box searched, one `NAME=LO:HI` per axis.
     pub domain: Vec<String>,
+    /// Starts sampled.
     pub starts: usize,
     /// Starts that converged to a point of `C` inside the box.
     pub converged: usize,
+    /// The distinct points found.
     pub points: Vec<CriticalPoint>,
     /// `(dimension, number of points)`.
     pub dimensions: Vec<(usize, usize)>,
+    /// Per scalar coordinate, what it does on the points.
     pub coordinates: Vec<CoordinateSummary>,
 }
 

@@ -2,26 +2,31 @@
 //! whole group) in each rotation, and optionally ranges of frame velocities.
 
 use super::AnalysisError;
-use nhpid_runtime::factor::AxisShape;
+use nhpid_runtime::AxisShape;
 use nhpid_runtime::{Layout, so3};
 use rand::RngExt;
 
 /// A closed interval `[lo, hi]`.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Range {
+    /// The lower end.
     pub lo: f64,
+    /// The upper end.
     pub hi: f64,
 }
 
 impl Range {
+    /// `[lo, hi]`.
     pub fn new(lo: f64, hi: f64) -> Range {
         Range { lo, hi }
     }
 
+    /// `hi − lo`.
     pub fn width(&self) -> f64 {
         self.hi - self.lo
     }
 
+    /// `x` moved into the interval.
     pub fn clamp(&self, x: f64) -> f64 {
         x.clamp(self.lo, self.hi)
     }
@@ -32,21 +37,30 @@ impl Range {
 pub enum Axis {
     /// A scalar coordinate (config slot `slot`) uniform in `range`.
     Scalar {
+        /// The coordinate's name (`--box NAME=…`).
         name: String,
+        /// Its configuration slot.
         slot: usize,
+        /// Where it is sampled.
         range: Range,
     },
     /// A rotation (config slots `slot..slot + 9`): Haar-uniform when `max_angle` is `None`,
     /// else `Q = exp(hat w)` with `w` uniform in the ball of that radius.
     Rotation {
+        /// The factor's name.
         name: String,
+        /// Its first configuration slot.
         slot: usize,
+        /// The radius of the ball of rotation vectors, or `None` for the whole group.
         max_angle: Option<f64>,
     },
     /// A frame velocity (index `frame`) uniform in `range`, before projection onto `D`.
     Velocity {
+        /// The velocity's name.
         name: String,
+        /// Its index in the frame.
         frame: usize,
+        /// Where it is sampled.
         range: Range,
     },
 }
@@ -54,6 +68,7 @@ pub enum Axis {
 /// The sampled set `χ₀`.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Domain {
+    /// One axis per sampled dimension, in the system's order.
     pub axes: Vec<Axis>,
 }
 
@@ -132,7 +147,7 @@ impl Domain {
                     Axis::Scalar { range, .. } | Axis::Velocity { range, .. } => *range = *r,
                     Axis::Rotation { max_angle, .. } => {
                         // A ball of rotations about the identity: its radius is the only bound.
-                        if r.lo != 0.0 || !(r.hi > 0.0) {
+                        if r.lo != 0.0 || r.hi.is_nan() || r.hi <= 0.0 {
                             return Err(AnalysisError::Invalid(format!(
                                 "`{name}={}:{}`: a rotation range is a ball about the identity, written `{name}=0:ANGLE` with ANGLE > 0",
                                 r.lo, r.hi
@@ -289,6 +304,7 @@ impl Domain {
 }
 
 impl Axis {
+    /// The name `--box` gives the axis.
     pub fn name(&self) -> &str {
         match self {
             Axis::Scalar { name, .. }

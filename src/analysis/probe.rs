@@ -5,7 +5,7 @@ use super::AnalysisError;
 use crate::interp::TapeSystem;
 use nalgebra::DMatrix;
 use nhpid_model::{BlockInputs, BlockKind, Model};
-use nhpid_runtime::state::retract;
+use nhpid_runtime::retract;
 use nhpid_runtime::{Layout, LyapunovConstants, System, SystemError};
 
 /// Step of the central differences along frame flows (`q·exp(±h X_a)`).
@@ -98,14 +98,17 @@ impl Probe {
         )))
     }
 
+    /// The tape-backed closed loop the probe evaluates.
     pub fn system(&self) -> &TapeSystem {
         &self.sys
     }
 
+    /// The same, to set parameters (gains) before an evaluation.
     pub fn system_mut(&mut self) -> &mut TapeSystem {
         &mut self.sys
     }
 
+    /// The state's shape.
     pub fn layout(&self) -> &Layout {
         &self.layout
     }

@@ -23,17 +23,25 @@ pub const FORMAT: &str = "nhpid-sweep/1";
 /// agree on all of it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SweepOptions {
+    /// The initial conditions sampled.
     pub domain: Domain,
     /// Parameters or gains sampled per run (`kp=LO:HI`).
     pub gain_box: Vec<(String, Range)>,
+    /// Runs in the whole sweep (over all shards).
     pub samples: usize,
+    /// The random seed: sample `i` depends only on it and `i`, so shards agree.
     pub seed: u64,
+    /// Each run's horizon, seconds.
     pub t_end: f64,
     /// Converged: `|P_{D*} dV| ≤ tol` and `|v| ≤ tol` at `t_end`.
     pub tol: f64,
+    /// The integrator (`None`: the layout's default).
     pub method: Option<Method>,
+    /// The fixed-step methods' step.
     pub dt: f64,
+    /// The adaptive method's relative tolerance.
     pub rtol: f64,
+    /// The adaptive method's absolute tolerance.
     pub atol: f64,
     /// Report times per run (where `W` is monitored).
     pub report_points: usize,
@@ -68,7 +76,9 @@ impl SweepOptions {
 /// Which samples a job runs: `i ≡ index (mod count)`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Shard {
+    /// This job's residue.
     pub index: usize,
+    /// The number of jobs.
     pub count: usize,
 }
 
@@ -114,11 +124,13 @@ pub enum Outcome {
 /// One sample's result.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SampleResult {
+    /// The sample's index in the whole sweep.
     pub index: usize,
     /// The sampled values, by [`SweepReport::dims`].
     pub coords: Vec<f64>,
     /// The sampled gains/parameters, in `gain_box` order.
     pub gains: Vec<f64>,
+    /// How the run ended.
     pub outcome: Outcome,
     /// `|P_{D*} dV|` at `t_end`; for a tracking system the largest `V(E)` over the last quarter
     /// of the run.
@@ -134,14 +146,18 @@ pub struct SampleResult {
     pub speed: Option<f64>,
     /// Whether `W` decreased monotonically over the report times.
     pub w_monotone: Option<bool>,
+    /// Why the run failed, when it did.
     pub error: Option<String>,
 }
 
 /// Counts of a sweep.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Summary {
+    /// Runs reported.
     pub total: usize,
+    /// Regulation runs that converged.
     pub converged: usize,
+    /// Regulation runs that did not converge by `t_end`.
     pub not_converged: usize,
     /// Tracking runs that stayed within a bounded error.
     #[serde(default)]
@@ -149,6 +165,7 @@ pub struct Summary {
     /// Tracking runs that lost the reference.
     #[serde(default)]
     pub lost: usize,
+    /// Runs that could not be evaluated.
     pub failed: usize,
     /// Runs (not failed) along which `W` decreased monotonically.
     pub w_monotone: usize,
@@ -157,11 +174,15 @@ pub struct Summary {
 /// A sweep's (or one shard's) report: identity, summary, per-sample results.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SweepReport {
+    /// The report's format name and version, checked when shards are merged.
     pub format: String,
+    /// The spec's path as given.
     pub spec: String,
     /// FNV-1a 64 of the spec's text.
     pub spec_hash: String,
+    /// The system's name.
     pub system: String,
+    /// The options, which identify the sweep.
     pub options: SweepOptions,
     /// `λ` and `μ` (operator norm) over the configuration box, used for the derived `W` (`None`
     /// for a tracking system, whose `W` is monitored only with `--lyapunov` constants).
@@ -170,7 +191,9 @@ pub struct SweepReport {
     pub dims: Vec<String>,
     /// `None` for a complete sweep.
     pub shard: Option<Shard>,
+    /// The counts.
     pub summary: Summary,
+    /// Per sample, in index order.
     pub results: Vec<SampleResult>,
 }
 

@@ -246,10 +246,10 @@ pub fn stable_label(spec: &std::path::Path) -> String {
     };
     let mut dir = abs.parent();
     while let Some(d) = dir {
-        if d.join("Cargo.toml").is_file() {
-            if let Ok(rel) = abs.strip_prefix(d) {
-                return rel.to_string_lossy().replace('\\', "/");
-            }
+        if d.join("Cargo.toml").is_file()
+            && let Ok(rel) = abs.strip_prefix(d)
+        {
+            return rel.to_string_lossy().replace('\\', "/");
         }
         dir = d.parent();
     }

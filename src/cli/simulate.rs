@@ -114,7 +114,7 @@ pub const RESIDUAL_TOL: f64 = 1e-6;
 /// A sampled run whose held integral state leaves `D` by more than this times `1 + |z|` between
 /// samples (`|A z|`: `z` is advanced at one sample's configuration and projected at the next)
 /// has a period too long for its motion, and fails. Converging runs stay orders below it
-/// (`tests/cli_sampled_runs.rs`).
+/// (`tests/cli/sampled_runs.rs`).
 pub const SAMPLED_RESIDUAL_TOL: f64 = 0.25;
 
 /// At most this many controller samples in one run (`t_end · rate`): each is a restart of the
@@ -150,13 +150,13 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     }
     apply_overrides(&mut sys, &mut x0, &sets).map_err(usage)?;
     check_run_values(&loaded, &sys).map_err(usage)?;
-    if let Some(p) = &args.plot {
-        if p.extension().and_then(|e| e.to_str()) != Some("svg") {
-            return Err(usage(format!(
-                "--plot writes SVG: give a file name ending in .svg, not `{}`",
-                p.display()
-            )));
-        }
+    if let Some(p) = &args.plot
+        && p.extension().and_then(|e| e.to_str()) != Some("svg")
+    {
+        return Err(usage(format!(
+            "--plot writes SVG: give a file name ending in .svg, not `{}`",
+            p.display()
+        )));
     }
     let bar = progress_bar(args.t_end);
     let tick = |t: f64| {
@@ -186,10 +186,10 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     if !to_stdout(&args.json) && !to_stdout(&args.csv) {
         print!("{text}");
     }
-    if run.sampled.is_some() {
-        if let Some(w) = super::sampled_report::growth_warning(&run.traj) {
-            eprintln!("{w}");
-        }
+    if run.sampled.is_some()
+        && let Some(w) = super::sampled_report::growth_warning(&run.traj)
+    {
+        eprintln!("{w}");
     }
     run.check()?;
     Ok(ExitCode::SUCCESS)
@@ -394,7 +394,8 @@ fn mode(args: &Args, model: &Model, sys: &TapeSystem) -> Result<Mode, String> {
         return Ok(Mode::Continuous);
     };
     let samples = rate * args.t_end;
-    if !(samples <= MAX_SAMPLES) {
+    // A NaN count fails the check too.
+    if samples.is_nan() || samples > MAX_SAMPLES {
         return Err(format!(
             "--sample-rate {} Hz over --t-end {} s is {} controller samples, more than the {} a \
              run takes; give a rate of at most {} Hz for this --t-end",

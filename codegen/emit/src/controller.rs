@@ -54,7 +54,9 @@ impl std::str::FromStr for Float {
 /// Options of [`generate_controller`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ControllerOptions {
+    /// The scalar type of the controller's arithmetic (`f64`, or `f32` for small targets).
     pub float: Float,
+    /// How the model behind the control law is built (route, parameters).
     pub model: ModelOptions,
 }
 

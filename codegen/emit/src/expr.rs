@@ -140,12 +140,12 @@ impl<'a> Printer<'a> {
         }
         let mut divisions: Vec<(usize, u32)> = Vec::new();
         for t in &prog.temps {
-            if let Op::Div(_, Operand::Input(k)) = &t.op {
-                if matches!(inputs[*k], InputRef::Local(_)) {
-                    match divisions.iter_mut().find(|(j, _)| j == k) {
-                        Some((_, c)) => *c += 1,
-                        None => divisions.push((*k, 1)),
-                    }
+            if let Op::Div(_, Operand::Input(k)) = &t.op
+                && matches!(inputs[*k], InputRef::Local(_))
+            {
+                match divisions.iter_mut().find(|(j, _)| j == k) {
+                    Some((_, c)) => *c += 1,
+                    None => divisions.push((*k, 1)),
                 }
             }
         }
@@ -243,10 +243,10 @@ impl<'a> Printer<'a> {
         let push = |o: &Operand, stack: &mut Vec<usize>, inputs: &[InputRef]| match o {
             Operand::Temp(i) => stack.push(*i),
             Operand::Input(k) => {
-                if let InputRef::Computed(j) = &inputs[*k] {
-                    if let Operand::Temp(i) = self.prog.outputs[*j] {
-                        stack.push(i);
-                    }
+                if let InputRef::Computed(j) = &inputs[*k]
+                    && let Operand::Temp(i) = self.prog.outputs[*j]
+                {
+                    stack.push(i);
                 }
             }
             Operand::Const(_) => {}
@@ -264,6 +264,8 @@ impl<'a> Printer<'a> {
             }
         }
         let mut lets = Vec::new();
+        // `i` indexes `need`, `emitted` and `bound` alike, and names the temporary.
+        #[allow(clippy::needless_range_loop)]
         for i in 0..need.len() {
             if need[i] && !self.emitted[i] {
                 if let Some(name) = &self.bound[i] {

@@ -16,6 +16,7 @@ pub struct Generated {
     pub code: String,
     /// Warnings of the spec checker and of the model's numeric checks.
     pub warnings: Vec<Diagnostic>,
+    /// Size and counted cost of the code, for reports and benchmarks.
     pub stats: Stats,
 }
 
@@ -35,6 +36,7 @@ pub struct Stats {
 /// The counted cost of one emitted method.
 #[derive(Clone, Debug)]
 pub struct BlockStats {
+    /// Which model block the method evaluates.
     pub kind: BlockKind,
     /// Arithmetic of the straight-line code after CSE.
     pub flops: FlopCount,

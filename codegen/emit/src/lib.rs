@@ -26,6 +26,8 @@
 //! assert!(g.stats.block(nhpid_model::BlockKind::Rhs).unwrap().flops.total() > 0);
 //! ```
 
+#![warn(missing_docs)]
+
 mod block;
 mod c_api;
 mod controller;

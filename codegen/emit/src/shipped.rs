@@ -6,7 +6,7 @@
 //! are needed (`bench_codegen` builds them in process, `nhpid generate` writes any of them).
 
 /// The committed `(spec, generated file)` pairs, relative to the workspace root. They are the one
-/// golden of the generated artefact: `tests/codegen_current.rs` checks each is what the generator
+/// golden of the generated artefact: `tests/codegen/current.rs` checks each is what the generator
 /// prints now, byte for byte.
 pub const SHIPPED: &[(&str, &str)] = &[
     ("specs/unicycle.nhpid", "examples/generated/unicycle.rs"),

@@ -104,9 +104,7 @@ fn a_constraint_coefficient_changes_few_lines() {
 #[test]
 fn a_system_named_like_a_type_the_code_uses_is_a_clear_error() {
     let src = "system System {\n    space x: R;\n    metric diag(1);\n    morse 0.5 * x^2;\n    gains kp = 1, kd = 1, ki = 0;\n}\n";
-    let err = nhpid_emit::generate(src, "s.nhpid")
-        .err()
-        .expect("rejected");
+    let err = nhpid_emit::generate(src, "s.nhpid").expect_err("rejected");
     let text = nhpid_spec::render(&err, "s.nhpid", src);
     assert!(
         text.contains("clashes with a name the generated Rust uses"),

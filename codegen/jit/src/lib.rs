@@ -26,6 +26,8 @@
 //! assert_eq!(out[0], 0.3 * 2.0 + 0.3f64.sin());
 //! ```
 
+#![warn(missing_docs)]
+
 mod libcalls;
 mod lower;
 

@@ -11,6 +11,8 @@
 //!
 //! Spec errors become `compile_error!` with the CLI's rendered diagnostics, on the macro's span.
 
+#![warn(missing_docs)]
+
 use proc_macro::TokenStream;
 use proc_macro2::{Span, TokenStream as TokenStream2};
 use quote::quote;

@@ -682,8 +682,7 @@ impl<'a> Builder<'a> {
         let rhs = vsub(self.ctx, pdv, &cor);
         let az = self.rate_of(pb, solver, z);
         let h: Vec<Id> = az.iter().map(|&e| self.ctx.neg(e)).collect();
-        let zdot = solver.primal(self.ctx, pb, "zdot", &rhs, Some(&h));
-        zdot
+        solver.primal(self.ctx, pb, "zdot", &rhs, Some(&h))
     }
 
     pub fn integral(&mut self) -> Block {

@@ -57,7 +57,7 @@ impl ModelError {
                 (*span, nhpid_spec::codes::REFERENCE_KIND_UNSUPPORTED)
             }
         };
-        let d = Diagnostic::error(code, &self.to_string(), span);
+        let d = Diagnostic::error(code, self.to_string(), span);
         match self {
             ModelError::NonConstantExponent { .. } => {
                 d.with_help("write the power with a numeric exponent, e.g. `x^2`")

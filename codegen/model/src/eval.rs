@@ -318,7 +318,8 @@ fn lu_factor(a: &mut [f64], piv: &mut [usize], k: usize) -> bool {
                 best = r;
             }
         }
-        if !(a[best * k + c].abs() > 1e-13 * scale) {
+        // A NaN pivot is no pivot either.
+        if a[best * k + c].is_nan() || a[best * k + c].abs() <= 1e-13 * scale {
             return false;
         }
         if best != c {

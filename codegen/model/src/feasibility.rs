@@ -166,7 +166,9 @@ pub fn worst_violation_at(
                 !residual.is_finite() || residual.abs() > TOLERANCE * scale.max(f64::MIN_POSITIVE);
             let worse = match worst {
                 None => true,
-                Some(w) => !w.residual.is_nan() && !(residual.abs() <= w.residual.abs()),
+                Some(w) => {
+                    !w.residual.is_nan() && (residual.is_nan() || residual.abs() > w.residual.abs())
+                }
             };
             if bad && worse {
                 worst = Some(Violation {

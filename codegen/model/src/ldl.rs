@@ -166,8 +166,8 @@ impl Ldl {
         let mut x = vec![ctx.zero(); k];
         for i in (0..k).rev() {
             let mut terms = vec![w[i]];
-            for j in i + 1..k {
-                let t = ctx.mul2(self.l[j * k + i], x[j]);
+            for (j, &xj) in x.iter().enumerate().skip(i + 1) {
+                let t = ctx.mul2(self.l[j * k + i], xj);
                 terms.push(ctx.neg(t));
             }
             x[i] = ctx.add(&terms);

@@ -193,6 +193,8 @@ impl Mat {
             }
             3 => {
                 let mut cof = [[ctx.zero(); 3]; 3];
+                // `i`, `j` are the cofactor's row and column and choose the minor's.
+                #[allow(clippy::needless_range_loop)]
                 for i in 0..3 {
                     for j in 0..3 {
                         let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);

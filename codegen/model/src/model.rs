@@ -165,7 +165,7 @@ impl Model {
             lower_geometry(&mut ctx, system, &syms, &frame).map_err(|e| vec![e.to_diagnostic()])?;
         let mut warnings = Vec::new();
         if !options.skip_checks {
-            let report = checks::run(&mut ctx, system, &syms, &geometry)?;
+            let report = checks::run(&ctx, system, &syms, &geometry)?;
             geometry.metric_invertible = report.metric_invertible;
             warnings = report.warnings;
             let actuated = crate::actuation::check(&mut ctx, system, &syms, &geometry)?;

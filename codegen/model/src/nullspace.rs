@@ -224,12 +224,12 @@ fn apply(ctx: &mut Ctx, elim: &mut Elimination, i: usize, finish: Finish) {
     elim.e = Mat::from_fn(n, kk, |r, j| keep[j][r]);
     let fr = elim.f.cols;
     let mut f = Vec::with_capacity(n * (fr + 1));
-    for r in 0..n {
-        for l in 0..fr {
-            let prod = ctx.mul2(t[r], d[l]);
+    for (r, &tr) in t.iter().enumerate().take(n) {
+        for (l, &dl) in d.iter().enumerate().take(fr) {
+            let prod = ctx.mul2(tr, dl);
             f.push(ctx.sub(elim.f.get(r, l), prod));
         }
-        f.push(t[r]);
+        f.push(tr);
     }
     elim.f = Mat::new(n, fr + 1, f);
     elim.eliminated.push(i);

@@ -454,6 +454,8 @@ impl Elimination {
                 }
                 let r = eliminated.len();
                 let mut row_f = Vec::with_capacity(r + 1);
+                // `l` is the column of `F` (rows `f[k]`), not an index into one slice.
+                #[allow(clippy::needless_range_loop)]
                 for l in 0..r {
                     let terms: Vec<Id> = (0..n).map(|k| ctx.mul2(a.get(i, k), f[k][l])).collect();
                     let dl = ctx.add(&terms);

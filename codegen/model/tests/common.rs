@@ -40,6 +40,8 @@ pub fn model(sys: &System, route: Option<RouteKind>) -> Model {
 pub struct Lcg(pub u64);
 
 impl Lcg {
+    // The generator's next number, not an iterator's next item (it never ends).
+    #[allow(clippy::should_implement_trait)]
     pub fn next(&mut self) -> f64 {
         self.0 = self
             .0

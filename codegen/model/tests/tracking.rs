@@ -206,12 +206,11 @@ fn the_reference_velocity_is_the_body_velocity_of_the_reference() {
         let p = pose(t);
         assert!((slots[0] - p.0).abs() + (slots[1] - p.1).abs() + (slots[2] - p.2).abs() < 1e-14);
         let fd = body(t);
-        for k in 0..3 {
+        for (k, fd_k) in fd.iter().enumerate() {
             let z = eval(&ctx, motion.velocity[k], t);
             assert!(
-                (z - fd[k]).abs() < 1e-8,
-                "ζ_r[{k}] at {t}: {z} against {}",
-                fd[k]
+                (z - fd_k).abs() < 1e-8,
+                "ζ_r[{k}] at {t}: {z} against {fd_k}"
             );
             let h = 1e-5;
             let zd = (body(t + h)[k] - body(t - h)[k]) / (2.0 * h);

@@ -9,7 +9,9 @@ use crate::system::Number;
 /// A name as written, with where.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Ident {
+    /// The name as written.
     pub name: String,
+    /// Where it is written.
     pub span: Span,
 }
 
@@ -18,14 +20,18 @@ pub struct Ident {
 pub struct SpecFile {
     /// `//` comment lines before `system`, without the `//` and one following space.
     pub comments: Vec<String>,
+    /// The system's name (`system NAME`).
     pub name: Ident,
+    /// The items, in file order (the checker's errors follow this order).
     pub items: Vec<Item>,
+    /// From `system` to the closing brace.
     pub span: Span,
 }
 
 /// One item, `KEYWORD ... ;`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Item {
+    /// What the item says.
     pub kind: ItemKind,
     /// The leading keyword.
     pub keyword: Span,
@@ -33,6 +39,7 @@ pub struct Item {
     pub span: Span,
 }
 
+/// The items of the language, one variant per keyword.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ItemKind {
     /// `space x: R, Q: SO3(a, b, c);`
@@ -97,27 +104,37 @@ impl ItemKind {
 /// [`crate::factors::KINDS`] by the checker, not the parser.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FactorDecl {
+    /// The factor's name (a coordinate or a group element).
     pub name: Ident,
+    /// The kind keyword as written (`R`, `S1`, `SO3`, …).
     pub kind: Ident,
     /// Velocity names in parentheses (`None` when there are no parentheses).
     pub args: Option<Vec<Ident>>,
+    /// The whole declaration.
     pub span: Span,
 }
 
 /// `NAME = NUMBER` with an optional leading minus.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NumAssign {
+    /// The name assigned.
     pub name: Ident,
+    /// The number, exact, with its sign.
     pub value: Number,
+    /// Where the number (with its minus) is written, for range errors.
     pub value_span: Span,
+    /// The whole `NAME = NUMBER`.
     pub span: Span,
 }
 
 /// `NAME = EXPR`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Assign {
+    /// The name assigned.
     pub name: Ident,
+    /// The value as written, resolved by the checker.
     pub value: Expr,
+    /// The whole `NAME = EXPR`.
     pub span: Span,
 }
 
@@ -131,6 +148,7 @@ pub enum MetricExpr {
 }
 
 impl MetricExpr {
+    /// The whole metric as written.
     pub fn span(&self) -> Span {
         match self {
             MetricExpr::Diag(_, s) | MetricExpr::Matrix(_, s) => *s,
@@ -138,24 +156,34 @@ impl MetricExpr {
     }
 }
 
+/// An expression as written, before names are resolved.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Expr {
+    /// What it is.
     pub kind: ExprKind,
+    /// Where it is written.
     pub span: Span,
 }
 
+/// The shapes of an expression as written.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ExprKind {
     /// A non-negative literal (a minus sign is [`ExprKind::Neg`]).
     Num(Number),
+    /// A name: coordinate, velocity, parameter, `let` or (in `reference`) the time.
     Name(Ident),
     /// `Q[i, j]`; the indices as written, with their spans.
     Index {
+        /// The matrix factor's name.
         base: Ident,
+        /// The row.
         i: (u32, Span),
+        /// The column.
         j: (u32, Span),
     },
+    /// `-e`.
     Neg(Box<Expr>),
+    /// `a OP b`.
     Binary(BinOp, Box<Expr>, Box<Expr>),
     /// `f(args)`: `sin`, `dot`, `rotvec`, ... (checked against [`crate::vocab::FUNCTIONS`]).
     Call(Ident, Vec<Expr>),
@@ -164,6 +192,7 @@ pub enum ExprKind {
 pub use crate::system::BinOp;
 
 impl Expr {
+    /// An expression of `kind` at `span`.
     pub fn new(kind: ExprKind, span: Span) -> Self {
         Expr { kind, span }
     }

@@ -10,7 +10,9 @@ use std::fmt::Write as _;
 /// [`crate::Checked::warnings`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Severity {
+    /// Makes the check fail.
     Error,
+    /// Reported; the spec is still accepted.
     Warning,
 }
 
@@ -26,17 +28,26 @@ pub enum Severity {
 /// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Diagnostic {
+    /// Error or warning.
     pub severity: Severity,
+    /// The stable code (`E0003`), listed in `docs/spec-language.md`.
     pub code: &'static str,
+    /// The headline, after `error[CODE]:`.
     pub message: String,
+    /// The span the carets underline.
     pub primary: Span,
+    /// The text under the carets (may be empty).
     pub label: String,
+    /// Further spans with their labels, underlined with `-`.
     pub secondary: Vec<(Span, String)>,
+    /// `= note:` lines: facts that explain the message.
     pub notes: Vec<String>,
+    /// The `= help:` line: what to do about it.
     pub help: Option<String>,
 }
 
 impl Diagnostic {
+    /// A diagnostic without label, secondary spans, notes or help.
     pub fn new(
         severity: Severity,
         code: &'static str,
@@ -55,10 +66,12 @@ impl Diagnostic {
         }
     }
 
+    /// An error at `span`.
     pub fn error(code: &'static str, message: impl Into<String>, span: Span) -> Self {
         Self::new(Severity::Error, code, message, span)
     }
 
+    /// A warning at `span`.
     pub fn warning(code: &'static str, message: impl Into<String>, span: Span) -> Self {
         Self::new(Severity::Warning, code, message, span)
     }
@@ -75,6 +88,7 @@ impl Diagnostic {
         self
     }
 
+    /// A fact that explains the message; rendered as `= note: ...`.
     pub fn with_note(mut self, note: &str) -> Self {
         self.notes.push(note.to_string());
         self
@@ -86,6 +100,7 @@ impl Diagnostic {
         self
     }
 
+    /// Whether this makes the check fail.
     pub fn is_error(&self) -> bool {
         self.severity == Severity::Error
     }

@@ -10,6 +10,8 @@
 //! assert_eq!((checked.system.dim(), checked.system.constraint_count()), (3, 1));
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod ast;
 mod check;
 pub mod codes;
@@ -26,9 +28,9 @@ pub mod ntrailer;
 mod parser;
 mod printer;
 pub mod rules;
-pub mod span;
+mod span;
 mod suggest;
-pub mod system;
+mod system;
 mod view;
 pub mod vocab;
 

@@ -35,6 +35,7 @@ impl GainBound {
             })
     }
 
+    /// The bound in words, for messages (`positive`, `non-negative`).
     pub fn word(self) -> &'static str {
         match self {
             GainBound::Positive => "positive",

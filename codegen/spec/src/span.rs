@@ -3,11 +3,14 @@
 /// A byte range `start..end` in the spec source. Every AST node and every diagnostic carries one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct Span {
+    /// The first byte.
     pub start: usize,
+    /// One past the last byte.
     pub end: usize,
 }
 
 impl Span {
+    /// The bytes `start..end`.
     pub fn new(start: usize, end: usize) -> Self {
         Span { start, end }
     }
@@ -22,10 +25,12 @@ impl Span {
         Span::new(self.end, self.end)
     }
 
+    /// The number of bytes.
     pub fn len(self) -> usize {
         self.end - self.start
     }
 
+    /// Whether it covers no byte (a position, e.g. where a token is missing).
     pub fn is_empty(self) -> bool {
         self.start == self.end
     }

@@ -11,6 +11,7 @@ use crate::span::Span;
 pub struct System {
     /// The system's name (`system NAME { ... }`), a Rust type name.
     pub name: String,
+    /// Where the name is written (diagnostics about the whole system point here).
     pub name_span: Span,
     /// Factors of the configuration space, in frame order.
     pub factors: Vec<Factor>,
@@ -28,6 +29,7 @@ pub struct System {
     pub morse: Spanned<Expr>,
     /// Optional plant potential energy.
     pub potential: Option<Spanned<Expr>>,
+    /// The PID gains `k_p`, `k_d`, `k_i` (overridable at run time).
     pub gains: Gains,
     /// Initial state, with the spec's defaults filled in (coordinates 0, rotations identity,
     /// velocities 0), evaluated with the parameter defaults.
@@ -99,9 +101,11 @@ pub enum Actuation {
 /// velocities (the coefficient of each velocity is the covector's component).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Input {
+    /// The input's name (`u_NAME` in outputs and the controller).
     pub name: String,
     /// The name as written.
     pub name_span: Span,
+    /// The force covector, linear in the frame velocities.
     pub form: Spanned<Expr>,
     /// The actuator limit of a `limit` item (`|u| ≤ L`), `None` when the input is unlimited.
     pub limit: Option<Limit>,
@@ -145,7 +149,9 @@ pub enum ProjectionRoute {
 /// A value with the span of the spec text it came from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Spanned<T> {
+    /// The value.
     pub value: T,
+    /// Where the spec text it came from is.
     pub span: Span,
 }
 
@@ -154,11 +160,13 @@ pub struct Spanned<T> {
 pub struct Factor {
     /// The coordinate or group-element name (`x`, `theta`, `Q`).
     pub name: String,
+    /// Its kind (`R`, `S1`, a group).
     pub kind: FactorKind,
     /// Names of this factor's frame velocities (`dx`; or the three body rates of an SO3).
     pub velocities: Vec<String>,
     /// Index of this factor's first frame velocity in the whole frame.
     pub frame_offset: usize,
+    /// The declaration in `space`.
     pub span: Span,
 }
 
@@ -167,9 +175,11 @@ pub use crate::factors::FactorKind;
 /// A named parameter.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Param {
+    /// The parameter's name.
     pub name: String,
     /// The default, exactly as written.
     pub default: Number,
+    /// The declaration.
     pub span: Span,
 }
 
@@ -177,12 +187,16 @@ pub struct Param {
 /// Decimal literals are exact: `0.5` is `1/2`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Number {
+    /// The numerator.
     pub num: i128,
+    /// The denominator (positive).
     pub den: i128,
 }
 
 impl Number {
+    /// The number 0.
     pub const ZERO: Number = Number { num: 0, den: 1 };
+    /// The number 1.
     pub const ONE: Number = Number { num: 1, den: 1 };
 
     /// `num / den` reduced to lowest terms with a positive denominator. Panics if `den == 0`.
@@ -205,6 +219,7 @@ impl Number {
         Number { num: n, den: 1 }
     }
 
+    /// Whether it is 0.
     pub fn is_zero(self) -> bool {
         self.num == 0
     }
@@ -217,6 +232,7 @@ impl Number {
         })
     }
 
+    /// The nearest `f64` (up to the rounding of the division).
     pub fn to_f64(self) -> f64 {
         self.num as f64 / self.den as f64
     }
@@ -269,12 +285,18 @@ impl std::fmt::Display for Number {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Metric {
     /// Row-major, `n × n`, symmetric (checked structurally).
-    Matrix { entries: Vec<Vec<Expr>>, span: Span },
+    Matrix {
+        /// The rows.
+        entries: Vec<Vec<Expr>>,
+        /// The `metric` item's matrix.
+        span: Span,
+    },
     /// `kinetic EXPR;`: quadratic in the frame velocities (checked). `Expr::Dot` may occur.
     Kinetic(Spanned<Expr>),
 }
 
 impl Metric {
+    /// The metric's text (the matrix, or the kinetic energy's expression).
     pub fn span(&self) -> Span {
         match self {
             Metric::Matrix { span, .. } => *span,
@@ -295,8 +317,11 @@ pub struct LayoutSlot {
 /// The layout of `q`, `v` and the actuator commands `u` ([`System::slot_layout`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SlotLayout {
+    /// The configuration slots.
     pub q: Vec<LayoutSlot>,
+    /// The frame velocities.
     pub v: Vec<LayoutSlot>,
+    /// The actuator commands, one per `input`.
     pub inputs: Vec<LayoutSlot>,
 }
 
@@ -325,9 +350,13 @@ impl SlotLayout {
 /// Controller gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gains {
+    /// The proportional gain.
     pub kp: Number,
+    /// The derivative gain.
     pub kd: Number,
+    /// The integral gain.
     pub ki: Number,
+    /// The `gains` item.
     pub span: Span,
 }
 
@@ -377,22 +406,29 @@ pub enum ReferenceValue {
 /// (each inside an [`Expr::Let`] that names it).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Expr {
+    /// An exact number.
     Num(Number),
     /// The scalar coordinate of factor `.0` (an `R` or `S1` factor).
     Coord(usize),
     /// Entry `[i][j]` of the matrix of factor `factor` (a matrix kind: `SO3`, `SE2`, `SE3`),
     /// written in its slots by [`crate::factors::KindDesc::entry`].
     Entry {
+        /// The factor (index into [`System::factors`]).
         factor: usize,
+        /// The row.
         i: u8,
+        /// The column.
         j: u8,
     },
     /// Frame velocity `.0` (index into the whole frame).
     Vel(usize),
     /// Parameter `.0` (index into [`System::params`]).
     Param(usize),
+    /// `-e`.
     Neg(Box<Expr>),
+    /// `a OP b`.
     Binary(BinOp, Box<Expr>, Box<Expr>),
+    /// A function of one argument.
     Call(Func, Box<Expr>),
     /// Time derivative along the frame: `Σ_a X_a(e)·v_a`.
     Dot(Box<Expr>),
@@ -460,27 +496,43 @@ impl Expr {
 /// A `let` item: its name, where it is defined (its value is in each [`Expr::Let`] that uses it).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Let {
+    /// The `let`'s name.
     pub name: String,
+    /// Where it is defined.
     pub span: Span,
 }
 
+/// The binary operators of expressions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BinOp {
+    /// `+`.
     Add,
+    /// `-`.
     Sub,
+    /// `*`.
     Mul,
+    /// `/`.
     Div,
+    /// `^` (an integer or rational exponent).
     Pow,
 }
 
+/// The elementary functions of one argument.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Func {
+    /// `sin`.
     Sin,
+    /// `cos`.
     Cos,
+    /// `tan`.
     Tan,
+    /// `exp`.
     Exp,
+    /// `ln` (natural logarithm).
     Ln,
+    /// `sqrt`.
     Sqrt,
+    /// `atan`.
     Atan,
 }
 

@@ -40,13 +40,17 @@ pub enum FuncKind {
 /// One callable name.
 #[derive(Clone, Copy, Debug)]
 pub struct FunctionInfo {
+    /// The name as written in specs.
     pub name: &'static str,
     /// Number of arguments; `None` for variadic (`diag`).
     pub arity: Option<usize>,
+    /// Where the function may be used.
     pub kind: FuncKind,
+    /// What it computes, for help texts and the docs.
     pub description: &'static str,
 }
 
+/// Every function the language knows: the checker, the completions and the docs' table read it.
 pub const FUNCTIONS: &[FunctionInfo] = &[
     FunctionInfo {
         name: "sin",
@@ -104,6 +108,7 @@ pub const FUNCTIONS: &[FunctionInfo] = &[
     },
 ];
 
+/// The function named `name`, if the language has one.
 pub fn function(name: &str) -> Option<&'static FunctionInfo> {
     FUNCTIONS.iter().find(|f| f.name == name)
 }
@@ -123,12 +128,15 @@ pub const GAIN_NAMES: &[&str] = &["kp", "kd", "ki"];
 /// One `option NAME = VALUE;` the language knows.
 #[derive(Clone, Copy, Debug)]
 pub struct OptionInfo {
+    /// The option's name.
     pub name: &'static str,
     /// Allowed values, the default first.
     pub values: &'static [&'static str],
+    /// What it decides, for help texts and the docs.
     pub description: &'static str,
 }
 
+/// Every option the language knows, with its values: the checker and the docs read it.
 pub const OPTIONS: &[OptionInfo] = &[
     OptionInfo {
         name: "projection",
@@ -157,6 +165,7 @@ pub const OPTIONS: &[OptionInfo] = &[
     },
 ];
 
+/// The option named `name`, if the language has one.
 pub fn option(name: &str) -> Option<&'static OptionInfo> {
     OPTIONS.iter().find(|o| o.name == name)
 }

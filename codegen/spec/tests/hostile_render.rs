@@ -5,7 +5,7 @@
 use nhpid_spec::{load, render};
 
 fn rendered(src: &str) -> String {
-    let d = load(src).err().expect("the spec is refused");
+    let d = load(src).expect_err("the spec is refused");
     render(&d, "h.nhpid", src)
 }
 

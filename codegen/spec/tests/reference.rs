@@ -21,7 +21,7 @@ fn system(src: &str) -> System {
 
 /// The codes of the errors `src` gets, with the text under each primary span.
 fn errors(src: &str) -> Vec<(&'static str, String)> {
-    let diags = load(src).err().expect("the spec must be rejected");
+    let diags = load(src).expect_err("the spec must be rejected");
     diags
         .iter()
         .filter(|d| d.is_error())

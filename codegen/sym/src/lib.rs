@@ -42,6 +42,8 @@
 //! assert!((out[1] + 4.0 * 0.6f64.sin()).abs() < 1e-12);
 //! ```
 
+#![warn(missing_docs)]
+
 mod collect;
 mod ctx;
 mod diff;

@@ -23,23 +23,51 @@
 //! ```
 
 #![no_std]
+#![warn(missing_docs)]
 
 /// The differential-drive robot (wheel torques), from the committed generated file.
+// The generated controllers' undocumented `ControlError` fields (`missing_docs`), tuple return
+// types (`clippy::type_complexity`) and NaN-rejecting `!(x > 0.0)` checks
+// (`clippy::neg_cmp_op_on_partial_ord`) are the emitter's to change (codegen/emit).
+#[allow(
+    missing_docs,
+    clippy::type_complexity,
+    clippy::neg_cmp_op_on_partial_ord
+)]
 pub mod diffdrive {
     include!("../../generated/diffdrive_controller.rs");
 }
 
 /// The paper's unicycle, from the committed generated file.
+// The generated controllers' undocumented `ControlError` fields (`missing_docs`), tuple return
+// types (`clippy::type_complexity`) and NaN-rejecting `!(x > 0.0)` checks
+// (`clippy::neg_cmp_op_on_partial_ord`) are the emitter's to change (codegen/emit).
+#[allow(
+    missing_docs,
+    clippy::type_complexity,
+    clippy::neg_cmp_op_on_partial_ord
+)]
 pub mod unicycle {
     include!("../../generated/unicycle_controller.rs");
 }
 
 /// The spherical robot, through the macro.
+// The same code as the included files, so the same lints (see above).
+#[allow(
+    missing_docs,
+    clippy::type_complexity,
+    clippy::neg_cmp_op_on_partial_ord
+)]
 pub mod sphere {
     nhpid::controller!("../../specs/spherical_robot.nhpid");
 }
 
 /// The spherical robot in single precision.
+#[allow(
+    missing_docs,
+    clippy::type_complexity,
+    clippy::neg_cmp_op_on_partial_ord
+)]
 pub mod sphere_f32 {
     nhpid::controller!("../../specs/spherical_robot.nhpid", float = f32);
 }

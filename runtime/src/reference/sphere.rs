@@ -31,13 +31,21 @@ use crate::system::{
 /// `k_i = 0.3`, no disturbance.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HandSphere {
+    /// The principal moments of inertia `J₀, J₁, J₂` (body frame).
     pub j: [f64; 3],
+    /// The mass.
     pub m: f64,
+    /// The radius.
     pub r: f64,
+    /// The Morse function's weight `k_x`.
     pub kx: f64,
+    /// The proportional gain.
     pub kp: f64,
+    /// The derivative gain.
     pub kd: f64,
+    /// The integral gain.
     pub ki: f64,
+    /// The constant disturbance covector, frame components `(ω₀, ω₁, ω₂, ẋ, ẏ)`.
     pub disturbance: [f64; 5],
     layout: Layout,
 }

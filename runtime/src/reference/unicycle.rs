@@ -21,11 +21,17 @@ use crate::system::{
 /// Defaults: `m = J = 1`, `k_p = 20`, `k_d = 2`, `k_i = 0.5`, no disturbance.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HandUnicycle {
+    /// The mass.
     pub m: f64,
+    /// The moment of inertia about the vertical axis.
     pub j: f64,
+    /// The proportional gain.
     pub kp: f64,
+    /// The derivative gain.
     pub kd: f64,
+    /// The integral gain.
     pub ki: f64,
+    /// The constant disturbance covector, frame components `(x, y, θ)`.
     pub disturbance: [f64; 3],
     layout: Layout,
 }

@@ -11,8 +11,11 @@ use nhpid_runtime::LyapunovConstants;
 /// A state where `Ẇ > 0` or `W ≤ 0` was seen, re-evaluated.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Finding {
+    /// The state.
     pub state: St,
+    /// The state in words (names and values), for reports.
     pub at: String,
+    /// `W` there.
     pub w: f64,
     /// `Ẇ` from the model (the `lyapunov_rate` block, or its central-difference fallback).
     pub w_dot: f64,
@@ -22,6 +25,7 @@ pub struct Finding {
     pub tolerance: f64,
     /// `Ẇ` by a central difference of `W` along the flow, and that difference's error estimate.
     pub w_dot_fd: f64,
+    /// The central difference's error estimate.
     pub fd_error: f64,
     /// `Ẇ > tolerance` and the central difference agrees (`> its error`); for a `W` finding,
     /// `W < −tolerance`.

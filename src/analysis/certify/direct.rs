@@ -18,21 +18,32 @@ use rand_chacha::ChaCha8Rng;
 /// The outcome of the direct check at one state.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct StatePoint {
+    /// The configuration.
     pub q: Vec<f64>,
+    /// The velocity.
     pub v: Vec<f64>,
+    /// The integral error.
     pub z: Vec<f64>,
+    /// The quantity checked there (`W` or `Ẇ`).
     pub value: f64,
+    /// The state in words, for reports.
     pub at: String,
 }
 
 /// `W` and `Ẇ` along one simulated run.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct RunCheck {
+    /// The run's initial state in words.
     pub initial: String,
+    /// `|P_{D*} dV|` at the run's end (small when it converged to `C`).
     pub converged_residual: f64,
+    /// Whether `W` never rose between report times.
     pub w_monotone: bool,
+    /// The largest `Ẇ` at the report times.
     pub max_w_dot: f64,
+    /// `W` at the start.
     pub w_start: f64,
+    /// `W` at the end.
     pub w_end: f64,
     /// The first report time at which the run's configuration is outside `χ₀`, if it leaves.
     pub leaves_at: Option<f64>,
@@ -43,20 +54,28 @@ pub struct RunCheck {
     pub finding: Option<Finding>,
     /// Where the run comes to rest.
     pub rest: Option<RestPoint>,
+    /// Why the run failed, when it did.
     pub error: Option<String>,
 }
 
 /// The direct check.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct DirectCheck {
+    /// The constants `(α, β, γ, σ)` of `W` checked.
     pub constants: LyapunovConstants,
     /// Whether the constants are the proof's (`true`) or given.
     pub derived: bool,
+    /// Where `Ẇ` came from (the model's block or a central difference).
     pub rate_source: RateSource,
+    /// Random states sampled.
     pub samples: usize,
+    /// How many of them had `W > 0`.
     pub w_positive: usize,
+    /// How many had `Ẇ ≤ 0`.
     pub w_dot_nonpositive: usize,
+    /// The sample with the smallest `W`.
     pub min_w: Option<StatePoint>,
+    /// The sample with the largest `Ẇ`.
     pub max_w_dot: Option<StatePoint>,
     /// D-critical points of `χ₀` and the top eigenvalue of `Ẇ`'s `(v, z)` form at each.
     pub critical: Vec<CriticalTarget>,
@@ -66,6 +85,7 @@ pub struct DirectCheck {
     pub worst: Option<Finding>,
     /// Every distinct state with `Ẇ > 0` (or `W ≤ 0`) found, re-checked (largest `Ẇ/N` first).
     pub findings: Vec<Finding>,
+    /// `W` and `Ẇ` along simulated runs from `χ₀`.
     pub runs: Vec<RunCheck>,
     /// No confirmed finding inside `χ₀` (samples, targeted search, runs), `W > 0` at every
     /// sample, and every run evaluated without error.

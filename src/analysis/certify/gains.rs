@@ -6,19 +6,26 @@ use nhpid_runtime::LyapunovConstants;
 /// PID gains `(k_P, k_D, k_I)`.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Gains {
+    /// The proportional gain.
     pub kp: f64,
+    /// The derivative gain.
     pub kd: f64,
+    /// The integral gain.
     pub ki: f64,
 }
 
 /// The main theorem's conditions for one set of gains and constants, at the best `κ`.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct GainCheck {
+    /// The gains checked.
     pub gains: Gains,
+    /// The theorem's `λ` over `χ₀` ([`super::lambda_at`]).
     pub lambda: f64,
+    /// The theorem's `μ` over `χ₀` ([`super::mu_at`]).
     pub mu: f64,
     /// The `κ ∈ (0, 2/μ)` with the best smaller margin, and `δ = κμ − 1`.
     pub kappa: f64,
+    /// `κμ − 1` at that `κ`.
     pub delta: f64,
     /// `k_D³(1 − δ²)/μ`, the upper bound on `k_I`.
     pub ki_bound: f64,
@@ -28,7 +35,9 @@ pub struct GainCheck {
     pub ki_margin: f64,
     /// `1 − kp_bound/k_P` (positive when the condition holds).
     pub kp_margin: f64,
+    /// Whether `k_D` is in the range the conditions need.
     pub kd_ok: bool,
+    /// Whether every condition holds.
     pub pass: bool,
 }
 

@@ -44,6 +44,7 @@ pub struct CertifyOptions {
     pub refine: usize,
     /// Iterations of each refinement (and of each start of the targeted search).
     pub refine_iters: usize,
+    /// The random seed of every sample and start (same seed, same certificate).
     pub seed: u64,
     /// Constants of `W`; `None` takes the proof's (see [`proof_constants`]).
     pub lyapunov: Option<LyapunovConstants>,
@@ -59,6 +60,7 @@ pub struct CertifyOptions {
     pub starts: usize,
     /// Simulated runs for the direct check (the spec's initial state, then random ones at rest).
     pub runs: usize,
+    /// The horizon of the simulated runs, seconds.
     pub t_end: f64,
     /// Safety factor of proposed gains.
     pub safety: f64,
@@ -119,10 +121,15 @@ impl Verdict {
 /// The full certificate.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Certificate {
+    /// The system's name.
     pub system: String,
+    /// `χ₀`, one `NAME=LO:HI` per axis.
     pub domain: Vec<String>,
+    /// Configurations sampled for `λ` and `μ`.
     pub samples: usize,
+    /// The best samples refined by local search.
     pub refine: usize,
+    /// The largest `λ(q)` over `χ₀`.
     pub lambda: Extremum,
     /// Largest `|eigenvalue|` of the symmetrised `B` relative to the metric on `D`.
     pub mu_sym: Extremum,
@@ -138,10 +145,13 @@ pub struct Certificate {
     pub check_compare: Option<GainCheck>,
     /// Gains that satisfy the theorem (same `k_D`), when the spec's fail, and their check.
     pub proposal: Option<GainCheck>,
+    /// `W > 0` and `Ẇ ≤ 0` checked directly on samples, targeted points and runs.
     pub direct: DirectCheck,
     /// Why the theorem does not apply to this closed loop; empty when it applies.
     pub not_applicable: Vec<String>,
+    /// The constants found by `--search`, when asked.
     pub search: Option<SearchReport>,
+    /// What the evidence says, in one word.
     pub verdict: Verdict,
     /// The verdict in one sentence.
     pub verdict_reason: String,

@@ -14,12 +14,15 @@ pub struct RestPoint {
     /// The point of `C` reached by Levenberg–Marquardt on `P_{D*} dV` from the final
     /// configuration, and its residual `|P_{D*} dV|` (`≤ 1e-8` when it converged).
     pub q: Vec<f64>,
+    /// That point in words, for reports.
     pub at: String,
+    /// `|P_{D*} dV|` there.
     pub residual: f64,
     /// Frame distance from the final configuration (angles wrapped, rotations by `|log|`).
     pub distance: f64,
     /// `|P_{D*} dV|` at the final configuration itself.
     pub final_residual: f64,
+    /// `V` at the point.
     pub morse: f64,
     /// `|dV|` at the point: zero where `V` itself is critical, not only its `D*` part.
     pub dv_norm: f64,

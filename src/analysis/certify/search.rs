@@ -27,6 +27,7 @@ pub enum Decay {
 /// How the search runs.
 #[derive(Clone, Debug)]
 pub struct SearchOptions {
+    /// Which decay of `Ẇ` to ask for.
     pub decay: Decay,
     /// Initial random samples of `χ₀ × D × D`.
     pub samples: usize,
@@ -54,8 +55,11 @@ impl Default for SearchOptions {
 /// One round of the search.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Round {
+    /// Samples in the LP of this round.
     pub samples: usize,
+    /// The LP's margin `ε` on them.
     pub margin: f64,
+    /// The LP's constants.
     pub constants: LyapunovConstants,
     /// Points added after this round (margin violated at them).
     pub added: usize,
@@ -64,9 +68,13 @@ pub struct Round {
 /// A point where the search's conditions fail.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Obstruction {
+    /// The state in words, for reports.
     pub at: String,
+    /// The state.
     pub state: St,
+    /// `N` there.
     pub n: f64,
+    /// `W` and `Ẇ` there as affine functions of the constants.
     pub w_coeffs: Affine,
     /// Why: `"every candidate"` (the condition fails for all constants in the box) or
     /// `"active"` (binding at the best candidate the LP found) or `"verification"` (`Ẇ > 0`
@@ -77,21 +85,30 @@ pub struct Obstruction {
 /// The outcome of `certify --search`.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct SearchReport {
+    /// The decay asked for.
     pub decay: Decay,
+    /// The bound on each constant.
     pub bound: f64,
     /// Constants with a positive margin on the final sample set, verified.
     pub found: bool,
     /// The LP's best constants and margin `ε` on the final sample set.
     pub constants: Option<LyapunovConstants>,
+    /// That margin (NaN before any LP was solved).
     pub margin: f64,
+    /// Samples before the counterexample rounds (random states and critical points).
     pub initial_samples: usize,
+    /// Samples after them.
     pub final_samples: usize,
+    /// What each round found.
     pub rounds: Vec<Round>,
     /// The direct check with the found constants on fresh samples, targeted points and runs.
     pub verification: Option<DirectCheck>,
     /// Where every candidate fails (or the binding points), when no constants were found.
     pub obstruction: Vec<Obstruction>,
 }
+
+/// A D-critical point as [`critical_points`] finds it.
+type CriticalPoint = (Vec<f64>, f64, bool);
 
 struct Row {
     state: St,
@@ -162,7 +179,9 @@ fn violation(aff: &Affine, n: f64, c: &[f64; 4], t: f64, decay: Decay) -> f64 {
     rate.max(w)
 }
 
-/// Run the search (`opts` for χ₀, the radius, seeds and the verification's direct check).
+/// Run the search (`opts` for χ₀, the radius, seeds and the verification's direct check), in
+/// phases: the sample set, the equilibria no constants can satisfy, counterexample-guided
+/// rounds of LPs, then the verification of the constants found (or the binding samples).
 pub fn search(
     probe: &Probe,
     initial: &State,
@@ -171,42 +190,10 @@ pub fn search(
     mu: f64,
 ) -> Result<SearchReport, AnalysisError> {
     let r = opts.radius;
-    let mut rows: Vec<Row> = random_states(probe, &opts.domain, r, opts.seed, 7, so.samples)?
-        .into_iter()
-        .map(|s| row_of(probe, s))
-        .collect::<Result<_, _>>()?;
-    // The D-critical points at rest (equilibria: N = 0) and their (v, z) directions.
-    let points = critical_points(probe, &opts.domain, opts.critical_starts, opts.seed, 24)?;
-    let k = probe.dim();
-    for (q, _, _) in &points {
-        rows.push(row_of(
-            probe,
-            St {
-                q: q.clone(),
-                v: vec![0.0; k],
-                z: vec![0.0; k],
-            },
-        )?);
-    }
+    let (mut rows, points) = initial_rows(probe, opts, so)?;
     let initial_samples = rows.len();
     // The equilibria (N = 0 to round-off): Ẇ = 0 and W = k_P V there, whatever the constants.
     let tiny = 1e-12 * r * r;
-    let mut obstruction: Vec<Obstruction> = rows
-        .iter()
-        .filter(|row| {
-            [rate_row(row, so.decay), w_row(row)]
-                .iter()
-                .any(|(a, n, b)| *n <= tiny && hopeless(a, *b, so.bound))
-        })
-        .take(6)
-        .map(|row| Obstruction {
-            at: describe_state(probe, &row.state.q, &row.state.v, &row.state.z),
-            state: row.state.clone(),
-            n: row.n,
-            w_coeffs: row.aff.clone(),
-            reason: "every candidate".into(),
-        })
-        .collect();
     let mut report = SearchReport {
         decay: so.decay,
         bound: so.bound,
@@ -217,10 +204,9 @@ pub fn search(
         final_samples: initial_samples,
         rounds: Vec::new(),
         verification: None,
-        obstruction: Vec::new(),
+        obstruction: equilibrium_obstructions(probe, &rows, so, tiny),
     };
-    if !obstruction.is_empty() {
-        report.obstruction = obstruction;
+    if !report.obstruction.is_empty() {
         return Ok(report);
     }
     rows.retain(|row| row.n > tiny);
@@ -230,53 +216,9 @@ pub fn search(
             break;
         };
         best = Some((c, t));
-        let cc = from_vec(c);
-        let score = |s: &St| -> Result<f64, AnalysisError> {
-            let aff = Affine::at(probe, s)?;
-            let ew = match so.decay {
-                Decay::Norm => 0.0,
-                Decay::W(e) => e,
-            };
-            Ok(aff.w_dot(&c) + ew * aff.w(&c))
-        };
-        // Counterexample-guided: the worst points for these constants.
-        let targets = critical_targets(probe, &points, r, &score)?;
-        let mut worst: Vec<(f64, St)> = rows
-            .iter()
-            .map(|row| {
-                (
-                    violation(&row.aff, row.n, &c, t, so.decay),
-                    row.state.clone(),
-                )
-            })
-            .collect();
-        worst.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let mut starts: Vec<St> = worst
-            .iter()
-            .take(opts.starts)
-            .map(|w| w.1.clone())
-            .collect();
-        starts.extend(targets.iter().map(|t| t.worst.clone()));
-        let mut added = 0;
-        let mut fresh: Vec<St> = targets.into_iter().map(|t| t.worst).collect();
-        fresh.extend(
-            multistart(probe, &opts.domain, r, &starts, opts.refine_iters, &score)
-                .into_iter()
-                .map(|x| x.0),
-        );
-        for s in fresh {
-            let row = row_of(probe, s)?;
-            if row.n > tiny && violation(&row.aff, row.n, &c, t, so.decay) > 1e-9 {
-                rows.push(row);
-                added += 1;
-            }
-        }
-        report.rounds.push(Round {
-            samples: rows.len() - added,
-            margin: t,
-            constants: cc,
-            added,
-        });
+        let round = grow(probe, opts, so, &points, &mut rows, (c, t), tiny)?;
+        let added = round.added;
+        report.rounds.push(round);
         if added == 0 {
             break;
         }
@@ -294,49 +236,183 @@ pub fn search(
     report.constants = Some(from_vec(c));
     report.margin = t;
     if t > 0.0 {
-        let mut vo = opts.clone();
-        vo.seed = opts.seed.wrapping_add(1);
-        vo.direct_samples = so.verify_samples;
-        let v = direct_check(probe, initial, &vo, from_vec(c), false, mu)?;
-        report.found = v.holds;
-        // A failed verification shows its confirmed violations: the LP's margin was an artefact
-        // of the samples there.
-        report.obstruction = v
-            .findings
-            .iter()
-            .filter(|f| f.confirmed)
-            .take(6)
-            .map(|f| {
-                Ok(Obstruction {
-                    at: f.at.clone(),
-                    state: f.state.clone(),
-                    n: big_n(probe, &f.state)?,
-                    w_coeffs: Affine::at(probe, &f.state)?,
-                    reason: "verification".into(),
-                })
-            })
-            .collect::<Result<_, AnalysisError>>()?;
-        report.verification = Some(v);
+        verify(probe, initial, opts, so, mu, c, &mut report)?;
     } else {
-        // The binding samples at the LP's best candidate: every candidate fails on them jointly.
-        let mut active: Vec<(f64, &Row)> = rows
-            .iter()
-            .map(|row| (violation(&row.aff, row.n, &c, t, so.decay), row))
-            .collect();
-        active.sort_by(|a, b| b.0.total_cmp(&a.0));
-        obstruction = active
-            .into_iter()
-            .filter(|(v, _)| *v > -1e-7)
-            .take(6)
-            .map(|(_, row)| Obstruction {
-                at: describe_state(probe, &row.state.q, &row.state.v, &row.state.z),
-                state: row.state.clone(),
-                n: row.n,
-                w_coeffs: row.aff.clone(),
-                reason: "active".into(),
-            })
-            .collect();
-        report.obstruction = obstruction;
+        report.obstruction = active_obstructions(probe, &rows, (c, t), so.decay);
     }
     Ok(report)
+}
+
+/// The initial sample set: random states of `χ₀ × D × D`, and the D-critical points at rest
+/// (equilibria: N = 0), which are returned too for the rounds' targeted searches.
+fn initial_rows(
+    probe: &Probe,
+    opts: &CertifyOptions,
+    so: &SearchOptions,
+) -> Result<(Vec<Row>, Vec<CriticalPoint>), AnalysisError> {
+    let mut rows: Vec<Row> =
+        random_states(probe, &opts.domain, opts.radius, opts.seed, 7, so.samples)?
+            .into_iter()
+            .map(|s| row_of(probe, s))
+            .collect::<Result<_, _>>()?;
+    let points = critical_points(probe, &opts.domain, opts.critical_starts, opts.seed, 24)?;
+    let k = probe.dim();
+    for (q, _, _) in &points {
+        rows.push(row_of(
+            probe,
+            St {
+                q: q.clone(),
+                v: vec![0.0; k],
+                z: vec![0.0; k],
+            },
+        )?);
+    }
+    Ok((rows, points))
+}
+
+/// A sample as an obstruction, with why it is one.
+fn obstruction_at(probe: &Probe, row: &Row, reason: &str) -> Obstruction {
+    Obstruction {
+        at: describe_state(probe, &row.state.q, &row.state.v, &row.state.z),
+        state: row.state.clone(),
+        n: row.n,
+        w_coeffs: row.aff.clone(),
+        reason: reason.into(),
+    }
+}
+
+/// The samples at an equilibrium (`N ≤ tiny`) where a condition fails for every candidate in
+/// the box: no constants can be found then (at most six, for the report).
+fn equilibrium_obstructions(
+    probe: &Probe,
+    rows: &[Row],
+    so: &SearchOptions,
+    tiny: f64,
+) -> Vec<Obstruction> {
+    rows.iter()
+        .filter(|row| {
+            [rate_row(row, so.decay), w_row(row)]
+                .iter()
+                .any(|(a, n, b)| *n <= tiny && hopeless(a, *b, so.bound))
+        })
+        .take(6)
+        .map(|row| obstruction_at(probe, row, "every candidate"))
+        .collect()
+}
+
+/// One counterexample-guided round for the LP's constants `c` and margin `t`: the worst points
+/// for them (from the worst samples, the targeted critical points and a multistart search)
+/// that violate the margin are added to `rows`.
+fn grow(
+    probe: &Probe,
+    opts: &CertifyOptions,
+    so: &SearchOptions,
+    points: &[CriticalPoint],
+    rows: &mut Vec<Row>,
+    (c, t): ([f64; 4], f64),
+    tiny: f64,
+) -> Result<Round, AnalysisError> {
+    let r = opts.radius;
+    let score = |s: &St| -> Result<f64, AnalysisError> {
+        let aff = Affine::at(probe, s)?;
+        let ew = match so.decay {
+            Decay::Norm => 0.0,
+            Decay::W(e) => e,
+        };
+        Ok(aff.w_dot(&c) + ew * aff.w(&c))
+    };
+    let targets = critical_targets(probe, points, r, &score)?;
+    let mut worst: Vec<(f64, St)> = rows
+        .iter()
+        .map(|row| {
+            (
+                violation(&row.aff, row.n, &c, t, so.decay),
+                row.state.clone(),
+            )
+        })
+        .collect();
+    worst.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut starts: Vec<St> = worst
+        .iter()
+        .take(opts.starts)
+        .map(|w| w.1.clone())
+        .collect();
+    starts.extend(targets.iter().map(|t| t.worst.clone()));
+    let mut added = 0;
+    let mut fresh: Vec<St> = targets.into_iter().map(|t| t.worst).collect();
+    fresh.extend(
+        multistart(probe, &opts.domain, r, &starts, opts.refine_iters, &score)
+            .into_iter()
+            .map(|x| x.0),
+    );
+    for s in fresh {
+        let row = row_of(probe, s)?;
+        if row.n > tiny && violation(&row.aff, row.n, &c, t, so.decay) > 1e-9 {
+            rows.push(row);
+            added += 1;
+        }
+    }
+    Ok(Round {
+        samples: rows.len() - added,
+        margin: t,
+        constants: from_vec(c),
+        added,
+    })
+}
+
+/// The direct check of the constants `c` on fresh samples, targeted points and runs. A failed
+/// verification shows its confirmed violations: the LP's margin was an artefact of the samples
+/// there.
+fn verify(
+    probe: &Probe,
+    initial: &State,
+    opts: &CertifyOptions,
+    so: &SearchOptions,
+    mu: f64,
+    c: [f64; 4],
+    report: &mut SearchReport,
+) -> Result<(), AnalysisError> {
+    let mut vo = opts.clone();
+    vo.seed = opts.seed.wrapping_add(1);
+    vo.direct_samples = so.verify_samples;
+    let v = direct_check(probe, initial, &vo, from_vec(c), false, mu)?;
+    report.found = v.holds;
+    report.obstruction = v
+        .findings
+        .iter()
+        .filter(|f| f.confirmed)
+        .take(6)
+        .map(|f| {
+            Ok(Obstruction {
+                at: f.at.clone(),
+                state: f.state.clone(),
+                n: big_n(probe, &f.state)?,
+                w_coeffs: Affine::at(probe, &f.state)?,
+                reason: "verification".into(),
+            })
+        })
+        .collect::<Result<_, AnalysisError>>()?;
+    report.verification = Some(v);
+    Ok(())
+}
+
+/// The binding samples at the LP's best candidate `(c, t)` with no positive margin: every
+/// candidate fails on them jointly (at most six, worst first).
+fn active_obstructions(
+    probe: &Probe,
+    rows: &[Row],
+    (c, t): ([f64; 4], f64),
+    decay: Decay,
+) -> Vec<Obstruction> {
+    let mut active: Vec<(f64, &Row)> = rows
+        .iter()
+        .map(|row| (violation(&row.aff, row.n, &c, t, decay), row))
+        .collect();
+    active.sort_by(|a, b| b.0.total_cmp(&a.0));
+    active
+        .into_iter()
+        .filter(|(v, _)| *v > -1e-7)
+        .take(6)
+        .map(|(_, row)| obstruction_at(probe, row, "active"))
+        .collect()
 }

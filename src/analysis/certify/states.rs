@@ -12,8 +12,11 @@ use rand_chacha::ChaCha8Rng;
 /// One state of the closed loop.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct St {
+    /// The configuration.
     pub q: Vec<f64>,
+    /// The velocity (frame components).
     pub v: Vec<f64>,
+    /// The integral error (frame components).
     pub z: Vec<f64>,
 }
 
@@ -22,6 +25,7 @@ pub fn as_vec(c: &LyapunovConstants) -> [f64; 4] {
     [c.alpha, c.beta, c.gamma, c.sigma]
 }
 
+/// The constants from a vector `(α, β, γ, σ)`.
 pub fn from_vec(c: [f64; 4]) -> LyapunovConstants {
     LyapunovConstants {
         alpha: c[0],
@@ -36,13 +40,18 @@ pub fn from_vec(c: [f64; 4]) -> LyapunovConstants {
 /// not depend on them, so five evaluations of each give the coefficients.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Affine {
+    /// `W` with all constants zero.
     pub w0: f64,
+    /// `W`'s coefficients of `(α, β, γ, σ)`.
     pub w: [f64; 4],
+    /// `Ẇ` with all constants zero.
     pub d0: f64,
+    /// `Ẇ`'s coefficients of `(α, β, γ, σ)`.
     pub d: [f64; 4],
 }
 
 impl Affine {
+    /// The coefficients at `s`, from five evaluations of `W` and `Ẇ`.
     pub fn at(probe: &Probe, s: &St) -> Result<Affine, AnalysisError> {
         let eval = |c: [f64; 4]| -> Result<(f64, f64), AnalysisError> {
             let c = from_vec(c);
@@ -63,10 +72,12 @@ impl Affine {
         Ok(Affine { w0, w, d0, d })
     }
 
+    /// `W` for the constants `c`.
     pub fn w(&self, c: &[f64; 4]) -> f64 {
         self.w0 + (0..4).map(|i| self.w[i] * c[i]).sum::<f64>()
     }
 
+    /// `Ẇ` for the constants `c`.
     pub fn w_dot(&self, c: &[f64; 4]) -> f64 {
         self.d0 + (0..4).map(|i| self.d[i] * c[i]).sum::<f64>()
     }

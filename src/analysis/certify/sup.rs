@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 /// A supremum and where it is attained.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Extremum {
+    /// The supremum (the largest value found).
     pub value: f64,
     /// The maximiser (flat configuration).
     pub q: Vec<f64>,

@@ -16,8 +16,11 @@ use rand_chacha::ChaCha8Rng;
 /// A D-critical point of `χ₀` and the worst `(v, z)` direction of `Ẇ` there.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct CriticalTarget {
+    /// The point's configuration.
     pub q: Vec<f64>,
+    /// The point in words, for reports.
     pub at: String,
+    /// `V` at the point.
     pub morse: f64,
     /// From `critical`: `V` does not decrease along `C` near the point.
     pub local_min: bool,

@@ -50,18 +50,25 @@ pub struct TuneOptions {
     pub max_saturated: Option<f64>,
     /// Initial states per candidate.
     pub samples: usize,
+    /// The random seed of the initial states and the screen.
     pub seed: u64,
+    /// Each run's horizon, seconds.
     pub t_end: f64,
     /// Settled: `|P_{D*} dV| ≤ tol` and `|v| ≤ tol` from then on.
     pub tol: f64,
     /// The objective is this quantile of the runs' settling measures (1: the worst run).
     pub quantile: f64,
+    /// How many candidates the search evaluates.
     pub budget: Budget,
     /// Significant digits of the gains (what `--write` writes is what was evaluated).
     pub digits: usize,
+    /// The integrator (`None`: the layout's default).
     pub method: Option<Method>,
+    /// The fixed-step methods' step.
     pub dt: f64,
+    /// The adaptive method's relative tolerance.
     pub rtol: f64,
+    /// The adaptive method's absolute tolerance.
     pub atol: f64,
 }
 
@@ -98,18 +105,24 @@ impl TuneOptions {
 /// The verdict of `certify` at the tuned gains (or why it could not be given).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct CertifyVerdict {
+    /// `certify`'s verdict, when it could be given.
     pub verdict: Option<Verdict>,
+    /// Why there is none, or what the verdict rests on.
     pub reason: String,
 }
 
 /// A tuning's result.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct TuneReport {
+    /// The report's format name and version.
     pub format: String,
+    /// The spec's path as given.
     pub spec: String,
     /// FNV-1a 64 of the spec's text.
     pub spec_hash: String,
+    /// The system's name.
     pub system: String,
+    /// The options the tuning ran with.
     pub options: TuneOptions,
     /// Names of the sampled dimensions of the initial states.
     pub dims: Vec<String>,
@@ -117,6 +130,7 @@ pub struct TuneReport {
     pub states: Vec<Vec<f64>>,
     /// The commands' names (inputs; without inputs, the force's frame components).
     pub commands: Vec<String>,
+    /// The actuator limits the candidates were held to.
     pub limits: Vec<Limit>,
     /// The spec's own gains (after `--set`), scored the same way.
     pub spec_gains: Score,
@@ -329,10 +343,10 @@ fn validate(opts: &TuneOptions) -> Result<(), AnalysisError> {
             opts.quantile
         ));
     }
-    if let Some(r) = opts.sample_rate {
-        if !(r.is_finite() && r > 0.0) {
-            return bad(format!("--sample-rate {r}: give a positive number of Hz"));
-        }
+    if let Some(r) = opts.sample_rate
+        && !(r.is_finite() && r > 0.0)
+    {
+        return bad(format!("--sample-rate {r}: give a positive number of Hz"));
     }
     if let Some(s) = opts.max_saturated {
         if opts.sample_rate.is_none() {

@@ -2,7 +2,7 @@
 //! sampled loop clips the commands it applies ([`nhpid_runtime::Saturation`]), and tuning must
 //! know what an ideal actuator would have been asked.
 
-use nhpid_runtime::{Layout, LyapunovConstants, Observation, SampledSystem, System, SystemError};
+use nhpid_runtime::{SampledSystem, System, SystemError};
 use std::cell::RefCell;
 
 /// The peaks of the commands of one run and the samples at which some command was beyond its
@@ -18,6 +18,7 @@ pub struct CommandLog {
 }
 
 impl CommandLog {
+    /// No command recorded yet, for `width` commands.
     pub fn new(width: usize) -> CommandLog {
         CommandLog {
             peak: vec![(0.0, 0.0); width],
@@ -48,87 +49,22 @@ impl CommandLog {
 
 /// `sys` with its controller's commands logged (see [`CommandLog`]).
 pub struct Recorded<'s, S: SampledSystem> {
+    /// The system whose controller is logged.
     pub sys: &'s S,
+    /// The limits the log counts as saturation.
     pub limits: &'s [(usize, f64)],
+    /// What the controller asked for so far.
     pub log: RefCell<CommandLog>,
 }
 
 impl<S: SampledSystem> System for Recorded<'_, S> {
-    fn name(&self) -> &str {
-        self.sys.name()
-    }
-    fn layout(&self) -> &Layout {
-        self.sys.layout()
-    }
-    fn params(&self) -> Vec<(String, f64)> {
-        self.sys.params()
-    }
-    fn set_param(&mut self, name: &str, _value: f64) -> Result<(), SystemError> {
-        Err(SystemError::UnknownParam {
-            name: name.to_string(),
-            known: "none (the recorded system is read-only)".into(),
-        })
-    }
-    fn disturbance(&self) -> Vec<f64> {
-        self.sys.disturbance()
-    }
-    fn set_disturbance(&mut self, _frame_index: usize, _value: f64) {}
-    fn rhs(
-        &self,
-        q: &[f64],
-        v: &[f64],
-        z: &[f64],
-        v_dot: &mut [f64],
-        z_dot: &mut [f64],
-    ) -> Result<(), SystemError> {
-        self.sys.rhs(q, v, z, v_dot, z_dot)
-    }
-    fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
-        self.sys.observe(q, v, z)
-    }
-    fn observe_at(
-        &self,
-        t: f64,
-        q: &[f64],
-        v: &[f64],
-        z: &[f64],
-    ) -> Result<Observation, SystemError> {
-        self.sys.observe_at(t, q, v, z)
-    }
-    fn lyapunov(
-        &self,
-        q: &[f64],
-        v: &[f64],
-        z: &[f64],
-        c: &LyapunovConstants,
-    ) -> Result<f64, SystemError> {
-        self.sys.lyapunov(q, v, z, c)
-    }
-    fn lyapunov_at(
-        &self,
-        t: f64,
-        q: &[f64],
-        v: &[f64],
-        z: &[f64],
-        c: &LyapunovConstants,
-    ) -> Result<f64, SystemError> {
-        self.sys.lyapunov_at(t, q, v, z, c)
-    }
-    fn constraint_apply(&self, q: &[f64], w: &[f64], out: &mut [f64]) {
-        self.sys.constraint_apply(q, w, out)
-    }
-    fn potential_energy(&self, q: &[f64]) -> Result<f64, SystemError> {
-        self.sys.potential_energy(q)
-    }
-    fn reference(&self, t: f64) -> Option<Result<Vec<f64>, SystemError>> {
-        self.sys.reference(t)
-    }
+    nhpid_runtime::forward_system!(sys: name, layout, params, disturbance, rhs, rhs_at, observe,
+        observe_at, lyapunov, lyapunov_at, constraint_apply, potential_energy, reference,
+        actuator_commands, actuator_commands_at, read_only("the recorded system"));
 }
 
 impl<S: SampledSystem> SampledSystem for Recorded<'_, S> {
-    fn input_names(&self) -> Vec<String> {
-        self.sys.input_names()
-    }
+    nhpid_runtime::forward_system!(sys: input_names, plant);
 
     fn controller_step(
         &self,
@@ -146,17 +82,6 @@ impl<S: SampledSystem> SampledSystem for Recorded<'_, S> {
         let commands: &[f64] = if u.is_empty() { gamma } else { u };
         self.log.borrow_mut().record(t, commands, self.limits);
         Ok(())
-    }
-
-    fn plant(
-        &self,
-        q: &[f64],
-        v: &[f64],
-        gamma: &[f64],
-        u: &[f64],
-        v_dot: &mut [f64],
-    ) -> Result<(), SystemError> {
-        self.sys.plant(q, v, gamma, u, v_dot)
     }
 }
 

@@ -15,8 +15,11 @@ use rayon::prelude::*;
 /// index when the spec has no inputs).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Limit {
+    /// The command's name.
     pub name: String,
+    /// The command's index (input, or frame component).
     pub command: usize,
+    /// The limit `L`.
     pub value: f64,
 }
 
@@ -25,9 +28,11 @@ pub struct Plan<'a> {
     /// The system with the spec's parameters and gains; each run clones it (its tapes keep
     /// their scratch in a `RefCell`, hence the lock).
     pub probe: std::sync::Mutex<Probe>,
+    /// The tuning's options.
     pub opts: &'a TuneOptions,
     /// The commands' names (inputs, or frame velocities without inputs).
     pub commands: Vec<String>,
+    /// The limits the runs are held to.
     pub limits: Vec<Limit>,
     /// The initial states, with the sampled values by dimension.
     pub states: Vec<(State, Vec<f64>)>,
@@ -49,16 +54,20 @@ pub struct RunScore {
     pub peak: Vec<(f64, f64)>,
     /// Seconds during which some limited command was beyond its limit.
     pub saturated: f64,
+    /// Why the run failed, when it did.
     pub error: Option<String>,
 }
 
 /// Where a limit binds: the run (initial state) and time of its largest use.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Binding {
+    /// The limited command's name.
     pub limit: String,
     /// `|c| / L` there.
     pub usage: f64,
+    /// The largest `|c|` asked.
     pub peak: f64,
+    /// When.
     pub t: f64,
     /// The index of the initial state.
     pub state: usize,
@@ -73,8 +82,11 @@ pub struct Score {
     pub objective: f64,
     /// The objective is a settling time: the run at the quantile settled by `t_end`.
     pub settles: bool,
+    /// Runs evaluated (one per initial state).
     pub runs: usize,
+    /// Runs that settled by `t_end`.
     pub settled: usize,
+    /// Runs that could not be evaluated.
     pub failed: usize,
     /// Per command: the largest `|c|` over the runs.
     pub peak: Vec<f64>,
@@ -89,6 +101,7 @@ pub struct Score {
 }
 
 impl Score {
+    /// Meets its constraint (limits, saturation) on every run, with no run failed.
     pub fn feasible(&self) -> bool {
         self.violation == 0.0 && self.failed == 0
     }

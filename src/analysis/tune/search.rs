@@ -18,7 +18,9 @@ use std::cell::RefCell;
 /// significant digits, so that the gains reported are exactly the gains evaluated and written.
 #[derive(Clone, Debug)]
 pub struct GainSpace {
+    /// One range per gain, in the gain box's order.
     pub ranges: Vec<Range>,
+    /// Significant digits of the gains.
     pub digits: usize,
 }
 
@@ -29,6 +31,7 @@ fn fold(u: f64) -> f64 {
 }
 
 impl GainSpace {
+    /// The gains at a point `u` of the unit cube (folded into it, rounded to `digits`).
     pub fn gains(&self, u: &[f64]) -> Vec<f64> {
         self.ranges
             .iter()
@@ -177,7 +180,7 @@ mod tests {
 
     #[test]
     fn gains_are_short_decimals_that_read_back_exactly() {
-        assert_eq!(format_gain(3.14159, 4), "3.142");
+        assert_eq!(format_gain(1.23456, 4), "1.235");
         assert_eq!(format_gain(0.0123456, 4), "0.01235");
         assert_eq!(format_gain(20.0, 4), "20");
         assert_eq!(format_gain(12345.6, 4), "12346");

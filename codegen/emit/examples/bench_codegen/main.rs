@@ -24,11 +24,15 @@
 //! (with the command line, method, machine and date).
 
 mod unicycle {
-    #![allow(dead_code)]
+    // The file's own `pub mod unicycle` inside this `mod unicycle` (clippy::module_inception).
+    #![allow(dead_code, clippy::module_inception)]
     include!("../../../../examples/generated/unicycle.rs");
 }
 mod sphere {
     #![allow(dead_code)]
+    // The generated code's tuple return types (`clippy::type_complexity`) are the emitter's to
+    // change (codegen/emit); allowed here, where the committed files are included.
+    #![allow(clippy::type_complexity)]
     include!("../../../../examples/generated/spherical_robot.rs");
 }
 
@@ -229,6 +233,37 @@ fn main() {
         "| system | route | gen ms (median / min of 5) | lines | rhs flops (counted) | estimate | build s | ns/rhs | instr/rhs | hand instr/rhs | CasADi instr/rhs (issue) |"
     );
     out!("|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut results = Results::default();
+    for (name, src, hand) in &cases() {
+        let auto = nhpid_emit::generate(src, name).unwrap();
+        // The chosen route first; the others too for the two reference systems (or `--routes`).
+        let mut routes = vec![None];
+        if every_route || hand.is_some() {
+            routes.extend(
+                auto.stats
+                    .route_costs
+                    .iter()
+                    .filter(|c| c.route != auto.stats.route)
+                    .map(|c| Some(c.route)),
+            );
+        }
+        for route in routes {
+            bench_route(name, src, *hand, route, scratch.as_ref(), &mut results);
+        }
+    }
+    print_growth(&results.growth);
+    print_differential(&results.differential);
+    print_model_vs_emission();
+    print_generated_vs_hand();
+    if let Some(path) = perf_doc::markdown_path() {
+        write_page(&path);
+    }
+}
+
+/// The benchmarked systems `(name, spec, hand-written reference)`: the unicycle, the spherical
+/// robot and the N-trailers of `--n` (default 1–12, 16, 24, 32), restricted to `--only`, with
+/// `option parameters = fixed;` under `--fixed-params`.
+fn cases() -> Vec<(String, String, Option<&'static str>)> {
     let mut cases = vec![
         (
             "unicycle".to_string(),
@@ -257,92 +292,97 @@ fn main() {
             src.insert_str(end, "    option parameters = fixed;\n");
         }
     }
-    // (N, counted rhs flops, instructions per rhs) of the N-trailers on their chosen route, for
-    // the fitted growth exponents.
-    let mut growth: Vec<(f64, f64, Option<f64>)> = Vec::new();
-    // Per compiled system and route: the generated rhs's largest relative difference from the
-    // model's tapes.
-    let mut differential: Vec<(String, f64)> = Vec::new();
-    for (name, src, hand) in &cases {
-        let auto = nhpid_emit::generate(src, name).unwrap();
-        // The chosen route first; the others too for the two reference systems (or `--routes`).
-        let mut routes = vec![None];
-        if every_route || hand.is_some() {
-            routes.extend(
-                auto.stats
-                    .route_costs
-                    .iter()
-                    .filter(|c| c.route != auto.stats.route)
-                    .map(|c| Some(c.route)),
-            );
-        }
-        for route in routes {
-            let options = nhpid_model::ModelOptions {
-                route,
-                ..Default::default()
-            };
-            // Median of five generations.
-            let mut times = Vec::new();
-            let mut g = None;
-            for _ in 0..5 {
-                let t = Instant::now();
-                g = Some(nhpid_emit::generate_with(src, name, &options).unwrap());
-                times.push(t.elapsed().as_secs_f64() * 1e3);
-            }
-            times.sort_by(f64::total_cmp);
-            let (g, ms, min_ms) = (g.expect("generated"), times[2], times[0]);
-            let chosen = g.stats.route;
-            let cost = g
-                .stats
-                .route_costs
-                .iter()
-                .find(|c| c.route == chosen)
-                .expect("the chosen route is costed");
-            let label = match route {
-                None => format!("{} (auto)", chosen.name()),
-                Some(r) => r.name().to_string(),
-            };
-            let (build_s, ns, instr, hand_instr) = match &scratch {
-                Some(s) => {
-                    let ty = nhpid_spec::load(src).unwrap().system.name;
-                    let r = s.run(&g.code, &ty, if route.is_none() { *hand } else { None });
-                    if let (None, Some(n)) = (route, name.strip_prefix("ntrailer_")) {
-                        let n: f64 = n.parse().expect("ntrailer_N");
-                        growth.push((n, cost.total() as f64, r.instr_per_rhs));
-                    }
-                    differential.push((
-                        format!("{name} {label}"),
-                        rhs_vs_tapes(src, &options, &s.values()),
-                    ));
-                    let f = |x: Option<f64>| x.map_or("–".into(), |x| format!("{x:.0}"));
-                    (
-                        format!("{:.1}", r.build_s),
-                        format!("{:.0}", r.ns_per_rhs),
-                        f(r.instr_per_rhs),
-                        f(r.hand_instr_per_rhs),
-                    )
-                }
-                None => {
-                    if let (None, Some(n)) = (route, name.strip_prefix("ntrailer_")) {
-                        let n: f64 = n.parse().expect("ntrailer_N");
-                        growth.push((n, cost.total() as f64, None));
-                    }
-                    ("–".into(), "–".into(), "–".into(), "–".into())
-                }
-            };
-            let casadi = casadi_instructions(name).map_or("–".into(), |c| c.to_string());
-            out!(
-                "| {name} | {label} | {ms:.1} / {min_ms:.1} | {} | {} | {} | {build_s} | {ns} | {instr} | {hand_instr} | {casadi} |",
-                g.stats.lines,
-                cost.total(),
-                cost.estimate,
-            );
-        }
+    cases
+}
+
+/// What the table's rows leave for the summaries after it.
+#[derive(Default)]
+struct Results {
+    /// (N, counted rhs flops, instructions per rhs) of the N-trailers on their chosen route,
+    /// for the fitted growth exponents.
+    growth: Vec<(f64, f64, Option<f64>)>,
+    /// Per compiled system and route: the generated rhs's largest relative difference from the
+    /// model's tapes.
+    differential: Vec<(String, f64)>,
+}
+
+/// One row of the table: `src` generated on `route` (`None`: the chosen one) five times, and,
+/// with a scratch crate, compiled, timed and counted.
+fn bench_route(
+    name: &str,
+    src: &str,
+    hand: Option<&str>,
+    route: Option<nhpid_model::RouteKind>,
+    scratch: Option<&scratch::Scratch>,
+    results: &mut Results,
+) {
+    let options = nhpid_model::ModelOptions {
+        route,
+        ..Default::default()
+    };
+    // Median of five generations.
+    let mut times = Vec::new();
+    let mut g = None;
+    for _ in 0..5 {
+        let t = Instant::now();
+        g = Some(nhpid_emit::generate_with(src, name, &options).unwrap());
+        times.push(t.elapsed().as_secs_f64() * 1e3);
     }
-    print_growth(&growth);
-    print_differential(&differential);
-    // Where the time goes for the largest system: the model (symbolic derivation, route choice)
-    // versus emission (CSE programs, tokens, pretty-printing).
+    times.sort_by(f64::total_cmp);
+    let (g, ms, min_ms) = (g.expect("generated"), times[2], times[0]);
+    let chosen = g.stats.route;
+    let cost = g
+        .stats
+        .route_costs
+        .iter()
+        .find(|c| c.route == chosen)
+        .expect("the chosen route is costed");
+    let label = match route {
+        None => format!("{} (auto)", chosen.name()),
+        Some(r) => r.name().to_string(),
+    };
+    let trailer = name.strip_prefix("ntrailer_").filter(|_| route.is_none());
+    let trailer = trailer.map(|n| n.parse::<f64>().expect("ntrailer_N"));
+    let (build_s, ns, instr, hand_instr) = match scratch {
+        Some(s) => {
+            let ty = nhpid_spec::load(src).unwrap().system.name;
+            let r = s.run(&g.code, &ty, if route.is_none() { hand } else { None });
+            if let Some(n) = trailer {
+                results
+                    .growth
+                    .push((n, cost.total() as f64, r.instr_per_rhs));
+            }
+            results.differential.push((
+                format!("{name} {label}"),
+                rhs_vs_tapes(src, &options, &s.values()),
+            ));
+            let f = |x: Option<f64>| x.map_or("–".into(), |x| format!("{x:.0}"));
+            (
+                format!("{:.1}", r.build_s),
+                format!("{:.0}", r.ns_per_rhs),
+                f(r.instr_per_rhs),
+                f(r.hand_instr_per_rhs),
+            )
+        }
+        None => {
+            if let Some(n) = trailer {
+                results.growth.push((n, cost.total() as f64, None));
+            }
+            ("–".into(), "–".into(), "–".into(), "–".into())
+        }
+    };
+    let casadi = casadi_instructions(name).map_or("–".into(), |c| c.to_string());
+    out!(
+        "| {name} | {label} | {ms:.1} / {min_ms:.1} | {} | {} | {} | {build_s} | {ns} | {instr} | {hand_instr} | {casadi} |",
+        g.stats.lines,
+        cost.total(),
+        cost.estimate,
+    );
+}
+
+/// Where the time goes for the largest system: the model (symbolic derivation, route choice)
+/// versus emission (CSE programs, tokens, pretty-printing).
+fn print_model_vs_emission() {
     let src = nhpid_spec::ntrailer::spec(12);
     let sys = nhpid_spec::load(&src).unwrap().system;
     let t = Instant::now();
@@ -353,7 +393,11 @@ fn main() {
     let emit_ms = t.elapsed().as_secs_f64() * 1e3;
     out!();
     out!("ntrailer_12: model {model_ms:.0} ms, emission {emit_ms:.0} ms");
-    // Closed-loop RHS timing.
+}
+
+/// The closed-loop rhs of the committed generated unicycle and spherical robot against the
+/// hand-written references, at 64 random states each.
+fn print_generated_vs_hand() {
     let mut s = 0x1234_5678u64;
     let mut r = move || {
         s = s
@@ -393,20 +437,21 @@ fn main() {
     let hand = nhpid_runtime::reference::HandSphere::default();
     let ([gen_s, hand_s], ratio) = ns_per_rhs([&generated, &hand], &ball);
     out!("| spherical_robot | {gen_s:.1} | {hand_s:.1} | {ratio:.2} |");
-    if let Some(path) = perf_doc::markdown_path() {
-        let command = std::iter::once(
-            "cargo run --release -p nhpid-emit --example bench_codegen --".to_string(),
-        )
-        .chain(std::env::args().skip(1))
-        .collect::<Vec<_>>()
-        .join(" ");
-        let report = REPORT.lock().expect("no panic while printing").clone();
-        perf_doc::Page {
-            title: "Code generation: size, cost and speed of the generated rhs",
-            command: &command,
-            method: METHOD,
-            tables: &[report],
-        }
-        .write(&path);
+}
+
+/// The `--markdown` page: everything printed, with the command that printed it.
+fn write_page(path: &std::path::Path) {
+    let command =
+        std::iter::once("cargo run --release -p nhpid-emit --example bench_codegen --".to_string())
+            .chain(std::env::args().skip(1))
+            .collect::<Vec<_>>()
+            .join(" ");
+    let report = REPORT.lock().expect("no panic while printing").clone();
+    perf_doc::Page {
+        title: "Code generation: size, cost and speed of the generated rhs",
+        command: &command,
+        method: METHOD,
+        tables: &[report],
     }
+    .write(path);
 }

@@ -30,7 +30,9 @@ use resolve::mentions_configuration;
 /// A spec that passed every check: the [`System`] and any warnings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Checked {
+    /// The validated system.
     pub system: System,
+    /// What the checks found questionable but allowed (unused names, options without effect).
     pub warnings: Vec<Diagnostic>,
 }
 
@@ -114,6 +116,25 @@ const WITH_VELOCITIES: fn(&'static str) -> Ctx = |what| Ctx {
     time: false,
     what,
 };
+
+/// What [`Cx::items`] gathers for [`Cx::assemble`]: the resolved items, and the items that are
+/// checked once every declaration is known.
+#[derive(Default)]
+struct Items<'a> {
+    metric: Option<(Metric, &'a Item)>,
+    constraints: Vec<Spanned<Expr>>,
+    inputs: Vec<Input>,
+    morse: Option<(Spanned<Expr>, &'a Item)>,
+    potential: Option<(Spanned<Expr>, &'a Item)>,
+    gains: Option<&'a Item>,
+    initial: Option<&'a Item>,
+    disturbance: Option<&'a Item>,
+    reference: Option<&'a Item>,
+    limits: Vec<&'a Item>,
+    options: Options,
+    /// Where each option was set, for duplicates and for [`Cx::warn_nothing_to_fix`].
+    option_spans: HashMap<String, Span>,
+}
 
 #[derive(Default)]
 struct Cx {
@@ -219,12 +240,27 @@ impl Cx {
         v.join(", ")
     }
 
+    /// The whole check, in phases: the `space` (everything else names its coordinates), the
+    /// `param`s (visible everywhere), the other items in order, then the required items and the
+    /// assembled [`System`].
     fn run(&mut self, file: &SpecFile) -> Option<System> {
         let sys_name = &file.name;
         if vocab::reserved(&sys_name.name).is_some() {
             self.define(sys_name, Binding::Param(usize::MAX), "");
         }
-        // ---- space ----
+        self.space_item(file);
+        self.declare_params(file);
+        let mut items = self.items(file);
+        // Inputs may follow the `limit` item that names them.
+        self.limits(&items.limits, &mut items.inputs);
+        self.warn_nothing_to_fix(&items);
+        self.assemble(file, items)
+    }
+
+    /// The `space` item: first, once, and with a well-formed declaration (else the names it
+    /// would define are unknown, and [`Cx::space_broken`] quiets the echoes).
+    fn space_item(&mut self, file: &SpecFile) {
+        let sys_name = &file.name;
         let spaces: Vec<&Item> = file
             .items
             .iter()
@@ -258,7 +294,11 @@ impl Cx {
         if spaces.is_empty() {
             self.space_broken = true;
         }
-        // ---- params (visible everywhere) ----
+    }
+
+    /// Defines every `param` (a parameter may be used above its item) and remembers every
+    /// `let`, for "used before its definition".
+    fn declare_params(&mut self, file: &SpecFile) {
         for item in &file.items {
             if let ItemKind::Param(ps) = &item.kind {
                 for p in ps {
@@ -280,19 +320,13 @@ impl Cx {
                 self.all_lets.entry(name.name.clone()).or_insert(name.span);
             }
         }
-        // ---- everything else, in order ----
-        let mut metric: Option<(Metric, &Item)> = None;
-        let mut constraints = Vec::new();
-        let mut inputs: Vec<Input> = Vec::new();
-        let mut morse: Option<(Spanned<Expr>, &Item)> = None;
-        let mut potential: Option<(Spanned<Expr>, &Item)> = None;
-        let mut gains: Option<&Item> = None;
-        let mut initial: Option<&Item> = None;
-        let mut disturbance: Option<&Item> = None;
-        let mut reference: Option<&Item> = None;
-        let mut limit_items: Vec<&Item> = Vec::new();
-        let mut options = Options::default();
-        let mut option_spans: HashMap<String, Span> = HashMap::new();
+    }
+
+    /// Every item but `space` and `param`, in order: `let`s are resolved where they stand, the
+    /// expression items are resolved once, and the items checked against the finished
+    /// declarations (gains, initial values, disturbance, reference) are only collected.
+    fn items<'a>(&mut self, file: &'a SpecFile) -> Items<'a> {
+        let mut items = Items::default();
         for item in &file.items {
             match &item.kind {
                 ItemKind::Space(_) | ItemKind::Param(_) => {}
@@ -309,23 +343,23 @@ impl Cx {
                 }
                 ItemKind::Metric(m) => {
                     let value = self.metric(m);
-                    self.once_metric(&mut metric, value, item);
+                    self.once_metric(&mut items.metric, value, item);
                 }
                 ItemKind::Kinetic(e) => {
                     let value = self.kinetic(e);
-                    self.once_metric(&mut metric, value, item);
+                    self.once_metric(&mut items.metric, value, item);
                 }
                 ItemKind::Constraint(e) => {
                     if let Some(c) = self.constraint(e) {
-                        constraints.push(Spanned {
+                        items.constraints.push(Spanned {
                             value: c,
                             span: e.span,
                         });
                     }
                 }
                 ItemKind::Input(name, e) => {
-                    if let Some(input) = self.input(name, e, &inputs) {
-                        inputs.push(input);
+                    if let Some(input) = self.input(name, e, &items.inputs) {
+                        items.inputs.push(input);
                     }
                 }
                 ItemKind::Morse(e) | ItemKind::Potential(e) => {
@@ -339,7 +373,11 @@ impl Cx {
                         value,
                         span: e.span,
                     });
-                    let slot = if is_morse { &mut morse } else { &mut potential };
+                    let slot = if is_morse {
+                        &mut items.morse
+                    } else {
+                        &mut items.potential
+                    };
                     match slot {
                         Some((_, first)) => {
                             let first = *first;
@@ -353,10 +391,10 @@ impl Cx {
                 | ItemKind::Disturbance(_)
                 | ItemKind::Reference(_) => {
                     let slot = match item.kind {
-                        ItemKind::Gains(_) => &mut gains,
-                        ItemKind::Initial(_) => &mut initial,
-                        ItemKind::Reference(_) => &mut reference,
-                        _ => &mut disturbance,
+                        ItemKind::Gains(_) => &mut items.gains,
+                        ItemKind::Initial(_) => &mut items.initial,
+                        ItemKind::Reference(_) => &mut items.reference,
+                        _ => &mut items.disturbance,
                     };
                     match slot {
                         Some(first) => {
@@ -367,27 +405,37 @@ impl Cx {
                     }
                 }
                 ItemKind::Option(name, value) => {
-                    self.option(name, value, &mut options, &mut option_spans)
+                    self.option(name, value, &mut items.options, &mut items.option_spans)
                 }
-                ItemKind::Limit(_) => limit_items.push(item),
+                ItemKind::Limit(_) => items.limits.push(item),
             }
         }
-        // Inputs may follow the `limit` item that names them.
-        self.limits(&limit_items, &mut inputs);
-        if options.parameters == Parameters::Fixed && self.params.is_empty() {
-            if let Some(&span) = option_spans.get("parameters") {
-                self.diags.push(
-                    Diagnostic::warning(
-                        codes::NOTHING_TO_FIX,
-                        "`option parameters = fixed;` but the spec has no `param`",
-                        span,
-                    )
-                    .with_label("nothing to fix")
-                    .with_note("gains stay overridable either way"),
-                );
-            }
+        items
+    }
+
+    /// `option parameters = fixed;` in a spec without a `param` fixes nothing: a warning.
+    fn warn_nothing_to_fix(&mut self, items: &Items) {
+        if items.options.parameters == Parameters::Fixed
+            && self.params.is_empty()
+            && let Some(&span) = items.option_spans.get("parameters")
+        {
+            self.diags.push(
+                Diagnostic::warning(
+                    codes::NOTHING_TO_FIX,
+                    "`option parameters = fixed;` but the spec has no `param`",
+                    span,
+                )
+                .with_label("nothing to fix")
+                .with_note("gains stay overridable either way"),
+            );
         }
-        // ---- required items ----
+    }
+
+    /// The required items (reported missing at the system's name), the items checked against
+    /// the finished declarations, the unused-name warnings, and the [`System`] when no error
+    /// was found (checked for an admissible initial state last: that needs the whole system).
+    fn assemble(&mut self, file: &SpecFile, items: Items) -> Option<System> {
+        let sys_name = &file.name;
         let missing = |what: &str, example: &str| {
             Diagnostic::error(
                 codes::MISSING_ITEM,
@@ -397,7 +445,7 @@ impl Cx {
             .with_label(&format!("this system has no `{what}`"))
             .with_help(&format!("add e.g. `{example}`"))
         };
-        if metric.is_none()
+        if items.metric.is_none()
             && !file
                 .items
                 .iter()
@@ -415,14 +463,14 @@ impl Cx {
         {
             self.err(missing("morse", "morse 0.5 * x^2;"));
         }
-        let gains = match gains {
+        let gains = match items.gains {
             Some(item) => self.gains(item),
             None => {
                 self.err(missing("gains", "gains kp = 10, kd = 3, ki = 0.5;"));
                 None
             }
         };
-        let (init, init_item) = match initial {
+        let (init, init_item) = match items.initial {
             Some(
                 item @ Item {
                     kind: ItemKind::Initial(assigns),
@@ -431,14 +479,14 @@ impl Cx {
             ) => (self.initial(assigns), Some(item)),
             _ => (Some(self.default_initial()), None),
         };
-        let dist = match disturbance {
+        let dist = match items.disturbance {
             Some(Item {
                 kind: ItemKind::Disturbance(v),
                 ..
             }) => self.disturbance(v),
             _ => vec![0.0; self.n()],
         };
-        let reference = match reference {
+        let reference = match items.reference {
             Some(
                 item @ Item {
                     kind: ItemKind::Reference(assigns),
@@ -456,16 +504,16 @@ impl Cx {
             name_span: sys_name.span,
             factors: self.factors.clone(),
             params: self.params.iter().map(|(p, _)| p.clone()).collect(),
-            metric: metric?.0,
-            constraints,
-            inputs,
-            morse: morse?.0,
-            potential: potential.map(|p| p.0),
+            metric: items.metric?.0,
+            constraints: items.constraints,
+            inputs: items.inputs,
+            morse: items.morse?.0,
+            potential: items.potential.map(|p| p.0),
             gains: gains?,
             initial: init?,
             disturbance: dist,
             reference: reference?,
-            options,
+            options: items.options,
             lets: self
                 .lets
                 .iter()

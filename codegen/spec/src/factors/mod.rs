@@ -109,7 +109,10 @@ pub enum SymbolKind {
     /// The factor's name is a scalar (`x`, `theta`), its only slot.
     Scalar,
     /// The factor's name is a `dim × dim` matrix, used through entries `NAME[i,j]` (0-based).
-    Matrix { dim: u8 },
+    Matrix {
+        /// The matrix's size: 3 for `SO3` and `SE2` (homogeneous), 4 for `SE3`.
+        dim: u8,
+    },
 }
 
 /// How a factor's frame velocities are named.
@@ -139,26 +142,34 @@ pub struct Slot {
     pub suffix: &'static str,
     /// Appended to the factor's name for a generated local (`01` → `q01`, `_x` → `p_x`).
     pub local: &'static str,
+    /// Which kind of symbol the model gives the slot.
     pub kind: SlotKind,
 }
 
 /// `coef · atom`: a term of a matrix entry or of a frame field's action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Term {
+    /// The integer coefficient.
     pub coef: i64,
+    /// What it multiplies.
     pub atom: Atom,
 }
 
 /// The function of the slots a [`Term`] scales.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Atom {
+    /// The constant 1.
     One,
+    /// The slot itself.
     Slot(usize),
+    /// `cos` of the slot (an angle).
     Cos(usize),
+    /// `sin` of the slot (an angle).
     Sin(usize),
 }
 
 impl Term {
+    /// `coef · atom` (`const`, for the kinds' static tables).
     pub const fn new(coef: i64, atom: Atom) -> Term {
         Term { coef, atom }
     }
@@ -204,6 +215,7 @@ pub type Field = Vec<(usize, Vec<Term>)>;
 /// The initial-value form of a non-scalar kind (`rotvec(a, b, c)`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Form {
+    /// The function's name in the language (`rotvec`).
     pub name: &'static str,
     /// The arguments' names, for help texts and the docs.
     pub args: &'static [&'static str],

@@ -42,6 +42,9 @@ pub fn hat_unit(a: usize) -> [[i64; 3]; 3] {
 
 /// The action of `X_a = Q·hat(e_a)` on the nine entries starting at slot `base`:
 /// `(Q·hat(e_a))[i][j] = Σ_l Q[i][l]·hat[l][j]`.
+// `i`, `j`, `l` are matrix indices of `Q`, `hat(e_a)` and the slots at once: an iterator over
+// one of them would hide the formula above.
+#[allow(clippy::needless_range_loop)]
 pub(super) fn rotation_field(a: usize, base: usize) -> Field {
     let h = hat_unit(a);
     let mut field = Vec::new();
@@ -105,10 +108,7 @@ fn rodrigues(w: [f64; 3]) -> [f64; 9] {
     let mut r = [0.0; 9];
     for i in 0..3 {
         for j in 0..3 {
-            let mut k2 = 0.0;
-            for l in 0..3 {
-                k2 += k[i][l] * k[l][j];
-            }
+            let k2: f64 = (0..3).map(|l| k[i][l] * k[l][j]).sum();
             r[3 * i + j] = if i == j { 1.0 } else { 0.0 } + a * k[i][j] + b * k2;
         }
     }

@@ -3,17 +3,41 @@
 
 mod sim {
     #![allow(dead_code)]
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #[allow(
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
     pub mod unicycle {
-        include!("../examples/generated/unicycle.rs");
+        include!("../../examples/generated/unicycle.rs");
     }
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #[allow(
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
     pub mod sphere {
-        include!("../examples/generated/spherical_robot.rs");
+        include!("../../examples/generated/spherical_robot.rs");
     }
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #[allow(
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
     pub mod diffdrive {
-        include!("../examples/generated/diffdrive.rs");
+        include!("../../examples/generated/diffdrive.rs");
     }
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #[allow(
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
     pub mod ntrailer_3 {
-        include!("../examples/generated/ntrailer_3.rs");
+        include!("../../examples/generated/ntrailer_3.rs");
     }
 }
 mod ctl {
@@ -37,8 +61,15 @@ mod ctl {
     }
 }
 mod from_file {
-    #![allow(dead_code, unused_imports)]
-    include!("../examples/generated/unicycle_controller.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        unused_imports,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/unicycle_controller.rs");
 }
 
 use ctl::sphere::ControlError;

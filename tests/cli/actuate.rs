@@ -1,22 +1,7 @@
 //! `nhpid check` and `nhpid simulate` with actuators, the sampled-data loop and the open-loop
 //! plant, as a user runs them.
 
-use std::process::{Command, Output};
-
-fn nhpid(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nhpid"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run nhpid")
-}
-
-fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
+use crate::support::{nhpid, text};
 
 #[test]
 fn check_says_whether_the_inputs_actuate_the_system() {

@@ -4,8 +4,14 @@
 //! of the plant on its own.
 
 mod generated {
-    #![allow(dead_code)]
-    include!("../examples/generated/diffdrive.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/diffdrive.rs");
 }
 
 use nhpid::interp::{TapeSystem, initial_state};

@@ -5,16 +5,23 @@
 //! range errors exit 2.
 
 mod generated {
-    #![allow(dead_code, unused_imports)]
-    include!("../examples/generated/diffdrive_controller.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        unused_imports,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/diffdrive_controller.rs");
 }
 
+use crate::support::text;
 use generated::diff_drive_controller::DiffDriveController;
 use std::process::Output;
 use std::time::Duration;
 
-#[path = "support/deadline.rs"]
-mod deadline;
+use crate::support::deadline;
 
 fn nhpid_within(args: &[&str], limit: Duration) -> Output {
     deadline::nhpid_within(args, limit)
@@ -23,13 +30,6 @@ fn nhpid_within(args: &[&str], limit: Duration) -> Output {
 
 fn nhpid(args: &[&str]) -> Output {
     nhpid_within(args, Duration::from_secs(300))
-}
-
-fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
 }
 
 fn floats(v: &serde_json::Value) -> Vec<f64> {

@@ -75,7 +75,7 @@ fn only_the_listed_files_are_committed() {
         })
         .collect();
     on_disk.sort();
-    // The standalone controllers are checked in tests/controller.rs.
+    // The standalone controllers are checked in tests/codegen/controller.rs.
     let mut listed: Vec<String> = SHIPPED
         .iter()
         .chain(nhpid_emit::SHIPPED_CONTROLLERS)

@@ -51,8 +51,8 @@ fn unicycle_on_se2_follows_the_coordinate_unicycle() {
         let (sin, cos) = s.state.q[2].sin_cos();
         let v = &s.state.v;
         let body = [cos * v[0] + sin * v[1], -sin * v[0] + cos * v[1], v[2]];
-        for k in 0..3 {
-            close(body[k], g.state.v[k], 1e-9, "body velocity", t);
+        for (k, b) in body.iter().enumerate() {
+            close(*b, g.state.v[k], 1e-9, "body velocity", t);
         }
         close(s.morse, g.morse, 1e-9, "V", t);
         close(s.control_norm, g.control_norm, 1e-8, "|γ|", t);
@@ -162,6 +162,6 @@ fn every_spec_kind_has_a_runtime_kind_of_the_same_shape() {
     }
     assert_eq!(
         nhpid_spec::factors::KINDS.len(),
-        nhpid::runtime::system::KINDS.len()
+        nhpid::runtime::KINDS.len()
     );
 }

@@ -1,21 +1,11 @@
 //! The command line on the new factor kinds: `check` prints the kind, `--set` takes the kinds'
 //! forms, JSON `q` gives the homogeneous matrices and CSV the documented columns.
 
+use crate::support::nhpid;
 use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn nhpid(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nhpid"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run nhpid")
-}
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli_groups");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    crate::support::scratch("cli_groups", name)
 }
 
 #[test]

@@ -1,27 +1,11 @@
 //! `nhpid check` and `nhpid simulate` as a user runs them: exit codes, messages, outputs.
 
+use crate::support::{nhpid, text};
 use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn nhpid(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nhpid"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run nhpid")
-}
-
-fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
+use std::process::Command;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli_simulate");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    crate::support::scratch("cli_simulate", name)
 }
 
 #[test]

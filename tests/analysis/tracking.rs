@@ -5,9 +5,9 @@
 //! Measured with the default method (dopri5, rtol 1e-6, atol 1e-9); the bounds leave a factor of
 //! about two (or ten for values near zero) for method and platform differences.
 
+use crate::support::nhpid;
 use nhpid::interp::TapeSystem;
 use nhpid::runtime::{SimOptions, System, Trajectory, simulate};
-use std::process::Command;
 
 fn tape(path: &std::path::Path, sets: &[(&str, f64)]) -> (TapeSystem, nhpid::runtime::State) {
     let loaded = nhpid::load::model_from_path(path).unwrap();
@@ -15,7 +15,7 @@ fn tape(path: &std::path::Path, sets: &[(&str, f64)]) -> (TapeSystem, nhpid::run
     for (name, value) in sets {
         sys.set_param(name, *value).unwrap();
     }
-    (sys, nhpid::interp::initial_state(&loaded.model.system()))
+    (sys, nhpid::interp::initial_state(loaded.model.system()))
 }
 
 fn run(spec: &str, sets: &[(&str, f64)], t_end: f64) -> Trajectory {
@@ -166,14 +166,6 @@ fn a_free_rigid_body_tracks_a_rotation_exponentially() {
     assert!(rate < -0.1, "decay rate {rate}");
     assert!(e(40.0) < 1e-3 && traj.last().morse < 1e-6, "{}", e(40.0));
     assert!(traj.max_orthogonality_error() < 1e-12);
-}
-
-fn nhpid(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_nhpid"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
 }
 
 #[test]

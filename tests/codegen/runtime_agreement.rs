@@ -2,9 +2,15 @@
 //! fixed-step method they agree to 1e-9 at every sample, and both hold the constraints.
 
 mod generated {
-    #![allow(dead_code)]
-    include!("../examples/generated/unicycle.rs");
-    include!("../examples/generated/spherical_robot.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/unicycle.rs");
+    include!("../../examples/generated/spherical_robot.rs");
 }
 
 use nhpid::interp::{TapeSystem, initial_state};

@@ -5,8 +5,14 @@ mod from_macro {
     nhpid_macros::system!("specs/unicycle.nhpid");
 }
 mod from_file {
-    #![allow(dead_code)]
-    include!("../examples/generated/unicycle.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/unicycle.rs");
 }
 mod inline {
     nhpid_macros::system! {

@@ -11,16 +11,28 @@ mod fixed_unicycle {
     nhpid::system!("tests/data/unicycle_fixed.nhpid");
 }
 mod unicycle {
-    #![allow(dead_code)]
-    include!("../examples/generated/unicycle.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/unicycle.rs");
 }
 mod fixed_ntrailer_3 {
     #![allow(dead_code)]
     nhpid::system!("tests/data/ntrailer_3_fixed.nhpid");
 }
 mod ntrailer_3 {
-    #![allow(dead_code)]
-    include!("../examples/generated/ntrailer_3.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/ntrailer_3.rs");
 }
 
 mod fixed_controller {
@@ -30,9 +42,9 @@ mod controller {
     nhpid::controller!("specs/unicycle.nhpid");
 }
 
+use crate::support::nhpid;
 use nhpid::runtime::{LyapunovConstants, System, SystemError};
 use std::path::Path;
-use std::process::Command;
 
 const OPTION_LINE: &str = "    option parameters = fixed;\n";
 
@@ -167,14 +179,6 @@ fn the_interpreter_refuses_a_fixed_parameter_too() {
         Err(SystemError::FixedParam { name: "m".into() })
     );
     sys.set_param("kd", 3.0).unwrap();
-}
-
-fn nhpid(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_nhpid"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run nhpid")
 }
 
 #[test]

@@ -29,9 +29,9 @@ fn cases(default: u32) -> u32 {
 const HANG: Duration = Duration::from_secs(120);
 
 const SHIPPED: &[&str] = &[
-    include_str!("../specs/unicycle.nhpid"),
-    include_str!("../specs/spherical_robot.nhpid"),
-    include_str!("../specs/ntrailer/ntrailer_1.nhpid"),
+    include_str!("../../specs/unicycle.nhpid"),
+    include_str!("../../specs/spherical_robot.nhpid"),
+    include_str!("../../specs/ntrailer/ntrailer_1.nhpid"),
 ];
 
 /// Fragments a fuzzer (or a first-time user) puts into a spec: the inputs of issue 13 among them.
@@ -318,7 +318,7 @@ proptest! {
     fn irrational_constant_coefficients_reach_every_consumer(
         sites in prop::collection::vec((prop::sample::select(COEFFICIENT_SITES), prop::sample::select(IRRATIONAL)), 1..4),
     ) {
-        let mut src = include_str!("../specs/diffdrive.nhpid").to_string();
+        let mut src = include_str!("../../specs/diffdrive.nhpid").to_string();
         for ((from, to), k) in &sites {
             src = src.replacen(from, &to.replace('K', &format!("({k})")), 1);
         }
@@ -347,7 +347,7 @@ proptest! {
         }
         let last = steps.len() + 1;
         let morse = if used { format!(" + 0.001 * sin(a{last})^2") } else { String::new() };
-        let src = include_str!("../specs/unicycle.nhpid")
+        let src = include_str!("../../specs/unicycle.nhpid")
             .replacen("    metric", &format!("{lets}    metric"), 1)
             .replacen("(1 - cos(theta));", &format!("(1 - cos(theta)){morse};"), 1);
         through_every_consumer(src.clone()).map_err(|e| TestCaseError::fail(format!("{e}\n--- spec:\n{src}")))?;
@@ -383,19 +383,19 @@ fn reference_spec(kind: usize, v: &[&str]) -> String {
     };
     match kind {
         0 => with(
-            include_str!("../specs/tracking/unicycle_circle.nhpid"),
+            include_str!("../../specs/tracking/unicycle_circle.nhpid"),
             format!("reference x = {}, y = {}, theta = {}", v[0], v[1], v[2]),
         ),
         1 => with(
-            include_str!("../specs/tracking/unicycle_se2_circle.nhpid"),
+            include_str!("../../specs/tracking/unicycle_se2_circle.nhpid"),
             format!("reference P = se2({}, {}, {})", v[0], v[1], v[2]),
         ),
         2 => with(
-            include_str!("../specs/tracking/free_body.nhpid"),
+            include_str!("../../specs/tracking/free_body.nhpid"),
             format!("reference Q = rotvec({}, {}, {})", v[0], v[1], v[2]),
         ),
         _ => with(
-            include_str!("../specs/spherical_robot_se3.nhpid"),
+            include_str!("../../specs/spherical_robot_se3.nhpid"),
             format!(
                 "reference P = se3({}, {}, {}, {}, {}, {})",
                 v[0], v[1], v[2], v[3], v[4], v[5]

@@ -1,16 +1,9 @@
 //! The command lines of issue 13 that used to panic, run silently or print NaN: each now gets a
 //! clear error (exit 1 for a refused spec or value, exit 2 for a flag out of range).
 
+use crate::support::nhpid;
 use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn nhpid(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nhpid"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run nhpid")
-}
+use std::process::Output;
 
 fn err(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

@@ -28,9 +28,7 @@ const RATES: &[&str] = &[
 const T_ENDS: &[&str] = &["0.001", "0.5", "3"];
 const LIMITS: &[&str] = &["0", "1e-300", "0.05", "0.3", "3", "1e300", "-1", "nan"];
 
-#[path = "support/deadline.rs"]
-mod deadline;
-use deadline::nhpid_within;
+use crate::support::deadline::nhpid_within;
 
 fn longest_digit_run(s: &str) -> usize {
     s.split(|c: char| !c.is_ascii_digit())

@@ -4,8 +4,14 @@
 //! generated code follows the tape-backed one.
 
 mod unicycle_circle {
-    #![allow(dead_code)]
-    include!("../examples/generated/unicycle_circle.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/unicycle_circle.rs");
 }
 
 mod ctl {

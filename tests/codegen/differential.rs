@@ -4,24 +4,54 @@
 //! the inherent method.
 
 mod unicycle {
-    #![allow(dead_code)]
-    include!("../examples/generated/unicycle.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/unicycle.rs");
 }
 mod diffdrive {
-    #![allow(dead_code)]
-    include!("../examples/generated/diffdrive.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/diffdrive.rs");
 }
 mod spherical_robot {
-    #![allow(dead_code)]
-    include!("../examples/generated/spherical_robot.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/spherical_robot.rs");
 }
 mod ntrailer_1 {
-    #![allow(dead_code)]
-    include!("../examples/generated/ntrailer_1.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/ntrailer_1.rs");
 }
 mod ntrailer_3 {
-    #![allow(dead_code)]
-    include!("../examples/generated/ntrailer_3.rs");
+    // Lints of the included generated code, the emitter's to fix (tests/support/mod.rs).
+    #![allow(
+        dead_code,
+        clippy::type_complexity,
+        clippy::neg_cmp_op_on_partial_ord,
+        clippy::module_inception
+    )]
+    include!("../../examples/generated/ntrailer_3.rs");
 }
 
 use nhpid::runtime::nalgebra::{SMatrix, SVector};

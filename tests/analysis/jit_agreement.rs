@@ -8,7 +8,6 @@ use nhpid::interp::{Backend, TapeSystem, initial_state};
 use nhpid_model::{BlockInputs, BlockKind, InputGroup, Model};
 use nhpid_runtime::System;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -177,14 +176,11 @@ fn non_finite_states_and_singular_matrices_give_the_interpreters_errors() {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("jit_agreement");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    crate::support::scratch("jit_agreement", name)
 }
 
 fn nhpid(args: &[&str], no_jit_env: bool) -> std::process::Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_nhpid"));
-    c.current_dir(ROOT).args(args);
+    let mut c = crate::support::command(args);
     if no_jit_env {
         c.env("NHPID_NO_JIT", "1");
     } else {

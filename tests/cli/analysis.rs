@@ -1,20 +1,10 @@
 //! Smoke tests of `nhpid certify`, `nhpid critical` and `nhpid sweep` through the binary.
 
+use crate::support::{command, status_and_text};
 use std::path::PathBuf;
-use std::process::Command;
 
 fn nhpid(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_nhpid"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("CI", "1")
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    status_and_text(&command(args).env("CI", "1").output().expect("runs"))
 }
 
 fn tmp(name: &str) -> PathBuf {

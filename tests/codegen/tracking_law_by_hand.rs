@@ -27,6 +27,9 @@ use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
 use nhpid::interp::TapeSystem;
 use nhpid_model::{BlockInputs, BlockKind};
 
+/// `(g_r, ζ_r, ζ̇_r)`: the reference configuration, its velocity and acceleration.
+type Reference = (DMatrix<f64>, Vec<f64>, Vec<f64>);
+
 /// One group of the test: its Lie algebra as matrices, its reference motion and Morse function.
 struct Case {
     name: &'static str,
@@ -36,7 +39,7 @@ struct Case {
     /// The homogeneous matrix of a configuration in the state layout.
     config: fn(&[f64]) -> DMatrix<f64>,
     /// `(g_r, ζ_r, ζ̇_r)` at `t`.
-    reference: fn(f64) -> (DMatrix<f64>, Vec<f64>, Vec<f64>),
+    reference: fn(f64) -> Reference,
     /// `dV` at the error `E` in the left-invariant coframe: `X_a V (E)`.
     dv: fn(&DMatrix<f64>) -> Vec<f64>,
     /// The metric, the constraint rows (body frame) and the gains `k_p, k_d, k_i`.

@@ -190,12 +190,7 @@ fn saturation_allowed_for_a_bounded_time() {
         o.limits = vec![("F".into(), 0.5)];
     });
     assert!(strict.feasible());
-    assert!(
-        strict
-            .candidates
-            .iter()
-            .all(|c| c.feasible() == !clipped(c))
-    );
+    assert!(strict.candidates.iter().all(|c| c.feasible() != clipped(c)));
     assert!(strict.best.objective >= r.best.objective);
 }
 
@@ -260,16 +255,11 @@ fn the_spec_s_limits_are_read_and_an_override_replaces_one() {
 
 /// Run the `nhpid` binary: exit code, stdout, stderr.
 fn nhpid(args: &[&str]) -> (i32, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nhpid"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("CI", "1")
-        .output()
-        .expect("run nhpid");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
+    crate::support::status_and_text(
+        &crate::support::command(args)
+            .env("CI", "1")
+            .output()
+            .expect("run nhpid"),
     )
 }
 
