@@ -5,6 +5,10 @@
 //! a fixed set of configurations: the origin / identity, the spec's initial configuration, and
 //! pseudo-random ones from a fixed seed.
 
+// A check's error is the diagnostic a user reads, built once when a check fails: its size
+// (spans, labels, notes) costs nothing on the success path that boxing it would speed up.
+#![allow(clippy::result_large_err)]
+
 use crate::blocks::Geometry;
 use crate::symbols::StateSymbols;
 use nalgebra::{DMatrix, SymmetricEigen};

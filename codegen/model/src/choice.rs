@@ -162,6 +162,9 @@ pub(crate) fn choose(
     })
 }
 
+/// A candidate's right-hand side block, its program (when built) and its cost.
+type CostedRhs = (Block, Option<Program>, RouteCost);
+
 /// The right-hand side on `route`, factored as it is emitted, its program (one CSE, which the
 /// emitter reuses) and its cost; `None` when the derivation failed on an unforced route.
 fn costed_rhs(
@@ -171,7 +174,7 @@ fn costed_rhs(
     forced: bool,
     cost: &CostModel,
     options: &ModelOptions,
-) -> Result<Option<(Block, Option<Program>, RouteCost)>, Vec<Diagnostic>> {
+) -> Result<Option<CostedRhs>, Vec<Diagnostic>> {
     let rhs = base.builder(route, None).rhs();
     if let Some(err) = base.ctx.take_error() {
         if forced {

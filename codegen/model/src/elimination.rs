@@ -86,6 +86,8 @@ impl Elimination {
                 }
                 let r = eliminated.len();
                 let mut row_f = Vec::with_capacity(r + 1);
+                // `l` is a column of `F`, read down every row `k`.
+                #[allow(clippy::needless_range_loop)]
                 for l in 0..r {
                     let terms: Vec<Id> = (0..n).map(|k| ctx.mul2(a.get(i, k), f[k][l])).collect();
                     let dl = ctx.add(&terms);

@@ -217,6 +217,9 @@ pub(crate) trait RouteDef: Sync {
     /// The route's data for this system, or why the route is unavailable. Called in
     /// [`TABLE`] order; must not build the closed loop (the model does, for the candidates
     /// whose [`Prepared::lower_bound`] can still win).
+    // `Unavailable` carries the diagnostic shown when the route is forced; it is built once per
+    // unavailable route, so its size costs nothing worth boxing for.
+    #[allow(clippy::result_large_err)]
     fn prepare(&self, prep: &mut Prep) -> Result<Box<dyn Prepared>, Unavailable>;
 }
 

@@ -1,15 +1,8 @@
 //! A spec's `limit`s act on the sampled controller only; a continuous `simulate` says so, with
 //! the largest share of its limit a command asked for, instead of ignoring them silently.
 
-use std::process::{Command, Output};
-
-fn nhpid(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nhpid"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("nhpid runs")
-}
+use crate::support::nhpid;
+use std::process::Output;
 
 fn stderr(o: &Output) -> String {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
