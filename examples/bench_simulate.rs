@@ -10,8 +10,9 @@
 //! ```
 //!
 //! Instructions per rhs are callgrind's count for this program's `--rhs` mode at two pass
-//! counts, differenced, so model building and start-up cancel; JIT compile instructions are
-//! the `--build` mode's count with the JIT minus without. Without valgrind those columns say so.
+//! counts, differenced, so model building, start-up and the JIT's compile cancel; compile
+//! instructions are the `--compile` mode's count compiling the blocks minus building the
+//! evaluator alone. Without valgrind those columns say so.
 
 include!("generated/unicycle.rs");
 include!("generated/spherical_robot.rs");
@@ -20,8 +21,10 @@ include!("generated/ntrailer_3.rs");
 #[path = "bench_support/mod.rs"]
 mod bench_support;
 
-use bench_support::{Report, callgrind_instructions, median};
-use nhpid::interp::{Backend, TapeSystem, initial_state};
+use bench_support::{Report, callgrind_instructions, callgrind_instructions_of, median};
+use nhpid::interp::{Backend, HOT_AFTER, JitOptions, TapeSystem, initial_state};
+use nhpid_jit::Settings;
+use nhpid_model::{BlockKind, Evaluator};
 use nhpid::runtime::reference::{HandSphere, HandUnicycle};
 use nhpid::runtime::{Method, SimOptions, State, System, simulate};
 use std::time::Instant;
@@ -114,7 +117,7 @@ fn steps_per_second(sys: &dyn System, x0: &State, method: Method) -> f64 {
 
 /// Instructions per rhs call: callgrind at two pass counts, differenced.
 fn rhs_instructions(sys: usize, imp: &str, batch: usize) -> Option<f64> {
-    let (small, large) = (2usize, 6usize);
+    let (small, large) = (4usize, 24usize);
     let count = |p: usize| {
         callgrind_instructions(&["--rhs".into(), sys.to_string(), imp.into(), p.to_string()])
     };
@@ -132,6 +135,91 @@ fn fmt_opt(x: Option<f64>, f: impl Fn(f64) -> String) -> String {
     x.map_or("—".to_string(), f)
 }
 
+/// The four Cranelift configurations the settings table compares, by name.
+const SETTINGS: [(&str, Settings); 4] = [
+    (
+        "none, backtracking",
+        Settings {
+            optimise: false,
+            single_pass_regalloc: false,
+        },
+    ),
+    (
+        "none, single_pass",
+        Settings {
+            optimise: false,
+            single_pass_regalloc: true,
+        },
+    ),
+    (
+        "speed, backtracking",
+        Settings {
+            optimise: true,
+            single_pass_regalloc: false,
+        },
+    ),
+    (
+        "speed, single_pass",
+        Settings {
+            optimise: true,
+            single_pass_regalloc: true,
+        },
+    ),
+];
+
+fn settings_named(name: &str) -> Settings {
+    SETTINGS
+        .iter()
+        .find(|(n, _)| n.replace(", ", "-") == name)
+        .map_or(Settings::default(), |(_, s)| *s)
+}
+
+fn settings_name(s: Settings) -> String {
+    SETTINGS
+        .iter()
+        .find(|(_, t)| *t == s)
+        .map_or("?".to_string(), |(n, _)| n.to_string())
+}
+
+/// The blocks one closed-loop rhs evaluates (the rhs block, which inlines what it calls, or the
+/// under-actuated loop's blocks): those a JIT compiling on first use has compiled after one rhs.
+fn closed_loop_blocks(loaded: &nhpid::load::Loaded) -> Vec<BlockKind> {
+    let s = TapeSystem::with_jit(
+        &loaded.model,
+        JitOptions {
+            hot_after: 0,
+            ..JitOptions::default()
+        },
+    )
+    .expect("tapes");
+    let x = initial_state(loaded.model.system());
+    let n = x.v.len();
+    let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
+    s.rhs(&x.q, &x.v, &x.z, &mut vd, &mut zd).expect("rhs");
+    s.evaluator().compiled_blocks()
+}
+
+/// Wall time of compiling `blocks` with `settings`, one module per block as the JIT does.
+fn compile_ms(eval: &Evaluator, blocks: &[BlockKind], settings: Settings) -> f64 {
+    let t = Instant::now();
+    let compiler = nhpid_jit::Compiler::new(settings).expect("host supported");
+    for &k in blocks {
+        if let Some(view) = eval.block_view(k) {
+            std::hint::black_box(compiler.compile_block(&view).expect("compiles"));
+        }
+    }
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// Callgrind's count of compiling `scope` (`loop`, `all`) minus building the evaluator alone.
+fn compile_instructions(sys: usize, scope: &str, settings: Settings) -> Option<f64> {
+    let name = settings_name(settings).replace(", ", "-");
+    let count = |sc: &str| {
+        callgrind_instructions(&["--compile".into(), sys.to_string(), sc.into(), name.clone()])
+    };
+    Some(count(scope)? as f64 - count("none")? as f64)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if let Some(at) = args.iter().position(|a| a == "--rhs") {
@@ -140,13 +228,23 @@ fn main() {
         let loaded = model(sys);
         let s = system(sys, &args[at + 2], &loaded).expect("implementation");
         let batch = states(s.as_ref(), &initial_state(loaded.model.system()));
+        // Past the JIT's threshold first, so that both counts include the compile.
+        passes(s.as_ref(), &batch, 1 + HOT_AFTER as usize / batch.len());
         passes(s.as_ref(), &batch, n);
         return;
     }
-    if let Some(at) = args.iter().position(|a| a == "--build") {
+    if let Some(at) = args.iter().position(|a| a == "--compile") {
         let sys: usize = args[at + 1].parse().expect("system index");
         let loaded = model(sys);
-        std::hint::black_box(system(sys, &args[at + 2], &loaded));
+        let eval = Evaluator::new(&loaded.model).expect("tapes");
+        // Every scope finds the closed loop's blocks, so that their finding cancels.
+        let closed_loop = closed_loop_blocks(&loaded);
+        let blocks = match args[at + 2].as_str() {
+            "loop" => closed_loop,
+            "all" => BlockKind::ALL.to_vec(),
+            _ => Vec::new(),
+        };
+        std::hint::black_box(compile_ms(&eval, &blocks, settings_named(&args[at + 3])));
         return;
     }
     let mut report = Report::new(
@@ -154,15 +252,16 @@ fn main() {
         "`cargo run --release --example bench_simulate -- --markdown docs/perf/bench_simulate.md`. \
          ns per closed-loop rhs: median over 15 interleaved rounds (each round times every \
          implementation once over a fixed batch of states along a run); instructions per rhs: \
-         callgrind, the difference of 6 and 2 passes over the batch (N = 12 only with `--n12`); steps/s: best of 3 runs of \
-         10 s at dt = 1e-3 (rk4, lie4 on the sphere). JIT compile: median of 3 builds of the \
-         tape-backed system with the JIT minus without, and callgrind's count of the same \
-         difference.",
+         callgrind, the difference of 24 and 4 passes over the batch after a warm-up past the JIT's threshold (N = 12 only with `--n12`); steps/s: best of 3 runs of \
+         10 s at dt = 1e-3 (rk4, lie4 on the sphere). The JIT compiles each block on its own when it becomes hot; \
+         the compile tables below time that per block.",
     );
     report.line(
         "| system | implementation | rhs ns/call | instructions/rhs | vs generated | steps/s |",
     );
     report.line("|---|---|---:|---:|---:|---:|");
+    // Per system: ns an rhs costs the interpreter more than the JIT (the rent-or-buy figure).
+    let mut interp_saving = Vec::new();
     for (si, &(name, _, method)) in SYSTEMS.iter().enumerate() {
         let loaded = model(si);
         let x0 = initial_state(loaded.model.system());
@@ -192,6 +291,13 @@ fn main() {
             .iter()
             .position(|(i, _)| *i == "generated")
             .and_then(|k| instr[k]);
+        let med = |imp: &str| {
+            impls
+                .iter()
+                .position(|(i, _)| *i == imp)
+                .map(|k| median(ns[k].clone()))
+        };
+        interp_saving.push(med("interpreter").zip(med("jit")).map(|(i, j)| i - j));
         for (k, (imp, s)) in impls.iter().enumerate() {
             let sps = steps_per_second(s.as_ref(), &x0, method);
             let ratio = match (instr[k], generated) {
@@ -207,38 +313,103 @@ fn main() {
         }
     }
     report.line("");
-    report.line("| system | JIT compile ms | JIT compile instructions |");
-    report.line("|---|---:|---:|");
-    for (si, &(name, ..)) in SYSTEMS.iter().enumerate() {
-        let loaded = model(si);
-        let build = |b| {
-            let t = Instant::now();
-            std::hint::black_box(TapeSystem::with_backend(&loaded.model, b).expect("tapes"));
-            t.elapsed().as_secs_f64() * 1e3
-        };
-        let (mut jit, mut interp) = (Vec::new(), Vec::new());
-        for _ in 0..3 {
-            jit.push(build(Backend::Jit));
-            interp.push(build(Backend::Interpreter));
-        }
-        let count =
-            |imp: &str| callgrind_instructions(&["--build".into(), si.to_string(), imp.into()]);
-        let instr = if callgrind_this(si) {
-            match (count("jit"), count("interpreter")) {
-                (Some(j), Some(i)) => format!("{:.3e}", j as f64 - i as f64),
-                _ => "—".to_string(),
-            }
-        } else {
-            "— (`--n12`)".to_string()
-        };
-        report.line(&format!(
-            "| {name} | {:.2} | {instr} |",
-            median(jit) - median(interp)
-        ));
-    }
+    compile_tables(&mut report, &interp_saving);
     report.line("");
     startup(&mut report);
     report.finish();
+}
+
+/// What compiling costs: the closed loop's blocks and every block, wall and callgrind, with the
+/// default settings, and how many interpreted rhs calls that pays for; then the four Cranelift
+/// configurations side by side (compile of the closed loop, rhs time).
+fn compile_tables(report: &mut Report, interp_saving: &[Option<f64>]) {
+    report.line(&format!(
+        "JIT compile, default settings ({}; each block compiles after {HOT_AFTER} interpreted \
+         evaluations): median of 3, one module per block. Break-even: closed-loop compile ÷ (interpreter − JIT ns per rhs).",
+        settings_name(Settings::default())
+    ));
+    report.line("");
+    report.line(
+        "| system | closed-loop blocks | compile ms | compile instructions | every block: ms | instructions | break-even rhs calls |",
+    );
+    report.line("|---|---|---:|---:|---:|---:|---:|");
+    for (si, &(name, ..)) in SYSTEMS.iter().enumerate() {
+        let loaded = model(si);
+        let eval = Evaluator::new(&loaded.model).expect("tapes");
+        let blocks = closed_loop_blocks(&loaded);
+        let timed = |bs: &[BlockKind]| {
+            median(
+                (0..3)
+                    .map(|_| compile_ms(&eval, bs, Settings::default()))
+                    .collect(),
+            )
+        };
+        let (ms_loop, ms_all) = (timed(&blocks), timed(&BlockKind::ALL));
+        let instr = |scope: &str| {
+            if callgrind_this(si) {
+                fmt_opt(compile_instructions(si, scope, Settings::default()), |x| {
+                    format!("{x:.3e}")
+                })
+            } else {
+                "— (`--n12`)".to_string()
+            }
+        };
+        let names: Vec<&str> = blocks.iter().map(|b| b.name()).collect();
+        report.line(&format!(
+            "| {name} | {} | {ms_loop:.2} | {} | {ms_all:.2} | {} | {} |",
+            names.join(", "),
+            instr("loop"),
+            instr("all"),
+            fmt_opt(interp_saving[si], |d| format!("{:.0}", ms_loop * 1e6 / d)),
+        ));
+    }
+    report.line("");
+    report.line(
+        "Cranelift settings (opt_level, regalloc_algorithm): closed-loop compile ms (median of 3) \
+         and JIT ns per rhs (median of 7 interleaved rounds).",
+    );
+    report.line("");
+    report.line("| system | settings | closed-loop compile ms | rhs ns/call |");
+    report.line("|---|---|---:|---:|");
+    for (si, &(name, ..)) in SYSTEMS.iter().enumerate() {
+        let loaded = model(si);
+        let eval = Evaluator::new(&loaded.model).expect("tapes");
+        let blocks = closed_loop_blocks(&loaded);
+        let systems: Vec<TapeSystem> = SETTINGS
+            .iter()
+            .map(|(_, s)| {
+                TapeSystem::with_jit(
+                    &loaded.model,
+                    JitOptions {
+                        settings: *s,
+                        hot_after: 0,
+                    },
+                )
+                .expect("tapes")
+            })
+            .collect();
+        let batch = states(&systems[0], &initial_state(loaded.model.system()));
+        let reps = if si == 3 { 10 } else { 100 };
+        let mut ns: Vec<Vec<f64>> = vec![Vec::new(); SETTINGS.len()];
+        for _ in 0..7 {
+            for (k, s) in systems.iter().enumerate() {
+                let t = Instant::now();
+                passes(s, &batch, reps);
+                ns[k].push(t.elapsed().as_secs_f64() * 1e9 / (reps * batch.len()) as f64);
+            }
+        }
+        for (k, (sname, settings)) in SETTINGS.iter().enumerate() {
+            let ms = median(
+                (0..3)
+                    .map(|_| compile_ms(&eval, &blocks, *settings))
+                    .collect(),
+            );
+            report.line(&format!(
+                "| {name} | {sname} | {ms:.2} | {:.1} |",
+                median(ns[k].clone())
+            ));
+        }
+    }
 }
 
 /// Wall time of `nhpid simulate specs/unicycle.nhpid --t-end 1` through the CLI, with and
@@ -265,10 +436,22 @@ fn startup(report: &mut Report) {
         jit.push(run(&[]));
         interp.push(run(&["--no-jit"]));
     }
+    let instr = |extra: &[&str]| {
+        let mut args: Vec<String> = ["simulate", &spec, "--t-end", "1"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        args.extend(extra.iter().map(|s| s.to_string()));
+        fmt_opt(callgrind_instructions_of(&exe, &args).map(|x| x as f64), |x| {
+            format!("{x:.3e} instructions")
+        })
+    };
     report.line(&format!(
-        "CLI start-up, `nhpid simulate specs/unicycle.nhpid --t-end 1` (median of 9 interleaved runs): \
-         JIT {:.1} ms, interpreter (`--no-jit`) {:.1} ms.",
+        "CLI start-up, `nhpid simulate specs/unicycle.nhpid --t-end 1` (median of 9 interleaved runs; callgrind): \
+         JIT {:.1} ms, {}; interpreter (`--no-jit`) {:.1} ms, {}.",
         median(jit),
-        median(interp)
+        instr(&[]),
+        median(interp),
+        instr(&["--no-jit"])
     ));
 }

@@ -13,7 +13,7 @@ use std::cell::RefCell;
 use std::sync::Arc;
 
 mod backend;
-pub use backend::{Backend, NO_JIT_ENV};
+pub use backend::{Backend, HOT_AFTER, JitOptions, NO_JIT_ENV};
 
 /// The tape-backed closed loop of one spec.
 pub struct TapeSystem {
@@ -101,8 +101,9 @@ pub fn initial_state(sys: &nhpid_spec::System) -> State {
 }
 
 impl TapeSystem {
-    /// Compile a model's tapes, to native code unless [`Backend::default_choice`] says
-    /// otherwise. Fails only on a symbolic error the model did not catch.
+    /// Compile a model's tapes, to native code (each block when it becomes hot) unless
+    /// [`Backend::default_choice`] says otherwise. Fails only on a symbolic error the model did
+    /// not catch.
     pub fn new(model: &Model) -> Result<TapeSystem, nhpid_sym::SymError> {
         TapeSystem::with_backend(model, Backend::default_choice())
     }
@@ -113,9 +114,19 @@ impl TapeSystem {
         model: &Model,
         backend: Backend,
     ) -> Result<TapeSystem, nhpid_sym::SymError> {
+        TapeSystem::build(model, (backend == Backend::Jit).then(JitOptions::default))
+    }
+
+    /// A tape-backed system on the JIT with explicit `options` (Cranelift's settings, when a
+    /// block compiles); falls back to the interpreter where Cranelift does not support the host.
+    pub fn with_jit(model: &Model, options: JitOptions) -> Result<TapeSystem, nhpid_sym::SymError> {
+        TapeSystem::build(model, Some(options))
+    }
+
+    fn build(model: &Model, jit: Option<JitOptions>) -> Result<TapeSystem, nhpid_sym::SymError> {
         let mut eval = Evaluator::new(model)?;
-        let backend = match backend {
-            Backend::Jit if backend::compile(&mut eval).is_ok() => Backend::Jit,
+        let backend = match jit {
+            Some(options) if backend::install(&mut eval, options).is_ok() => Backend::Jit,
             _ => Backend::Interpreter,
         };
         let sys = model.system();

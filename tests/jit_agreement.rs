@@ -1,10 +1,10 @@
 //! The native back end of the tape-backed system against the interpreter on every shipped spec:
-//! every block at random states (bitwise: the kernels perform the interpreter's operations in its
-//! order, and the factorisations are the same code), the same error values on non-finite states
+//! every block at random states (bitwise: the native blocks perform the interpreter's operations,
+//! factorisations included, in its order), the same error values on non-finite states
 //! and singular matrices, and the CLI's outputs (`simulate`'s CSV, `sweep`'s JSON) unchanged by
 //! `--no-jit` and by `NHPID_NO_JIT=1`.
 
-use nhpid::interp::{Backend, TapeSystem, initial_state};
+use nhpid::interp::{Backend, JitOptions, TapeSystem, initial_state};
 use nhpid_model::{BlockInputs, BlockKind, InputGroup, Model};
 use nhpid_runtime::System;
 use std::path::{Path, PathBuf};
@@ -79,15 +79,23 @@ fn same(a: &[f64], b: &[f64]) -> bool {
             .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
 }
 
+/// The JIT compiling every block the first time it runs (the default waits until it is hot).
+fn on_first_use() -> JitOptions {
+    JitOptions {
+        hot_after: 0,
+        ..JitOptions::default()
+    }
+}
+
 #[test]
 fn every_block_of_every_shipped_spec_agrees_bitwise_at_random_states() {
     let mut checked = 0;
     for path in shipped_specs().into_iter().filter(|p| small(p)) {
         let m = model(&path);
-        let jit = TapeSystem::with_backend(&m, Backend::Jit).unwrap();
+        let jit = TapeSystem::with_jit(&m, on_first_use()).unwrap();
         let interp = TapeSystem::with_backend(&m, Backend::Interpreter).unwrap();
         assert_eq!(jit.backend(), Backend::Jit, "{}", path.display());
-        assert!(jit.evaluator().has_kernels() && !interp.evaluator().has_kernels());
+        assert!(jit.evaluator().has_compiler() && !interp.evaluator().has_compiler());
         let (mut ws_j, mut ws_i) = (jit.evaluator().workspace(), interp.evaluator().workspace());
         let mut rng = Rng(7);
         for _ in 0..6 {
@@ -117,6 +125,11 @@ fn every_block_of_every_shipped_spec_agrees_bitwise_at_random_states() {
                 let rb = interp.evaluator().eval(kind, &inputs, &mut ws_i, &mut b);
                 assert_eq!(ra, rb, "{} {kind:?}: results", path.display());
                 assert!(
+                    jit.evaluator().compiled_blocks().contains(&kind),
+                    "{} {kind:?}: not compiled on first use",
+                    path.display()
+                );
+                assert!(
                     same(&a, &b),
                     "{} {kind:?}: jit {a:?} vs interpreter {b:?}",
                     path.display()
@@ -138,7 +151,7 @@ fn non_finite_states_and_singular_matrices_give_the_interpreters_errors() {
         let m = model(&Path::new(ROOT).join(spec));
         let x0 = initial_state(m.system());
         let mut systems = [
-            TapeSystem::with_backend(&m, Backend::Jit).unwrap(),
+            TapeSystem::with_jit(&m, on_first_use()).unwrap(),
             TapeSystem::with_backend(&m, Backend::Interpreter).unwrap(),
         ];
         let n = x0.v.len();

@@ -12,10 +12,14 @@ pub fn median(mut xs: Vec<f64>) -> f64 {
 
 /// Instructions callgrind counts for this executable run with `args` (`None` without valgrind).
 pub fn callgrind_instructions(args: &[String]) -> Option<u64> {
-    let exe = std::env::current_exe().ok()?;
+    callgrind_instructions_of(&std::env::current_exe().ok()?, args)
+}
+
+/// Instructions callgrind counts for `exe` run with `args` (`None` without valgrind).
+pub fn callgrind_instructions_of(exe: &std::path::Path, args: &[String]) -> Option<u64> {
     let out = std::process::Command::new("valgrind")
         .args(["--tool=callgrind", "--callgrind-out-file=/dev/null"])
-        .arg(&exe)
+        .arg(exe)
         .args(args)
         .output()
         .ok()?;

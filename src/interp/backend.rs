@@ -3,7 +3,8 @@
 //! and the fallback. `NHPID_NO_JIT=1` in the environment, or `--no-jit` on the command line,
 //! selects the interpreter.
 
-use nhpid_model::{Evaluator, TapeKernel};
+use nhpid_model::{BlockKernel, BlockView, Evaluator, KernelCompiler};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// The evaluation back end of a tape-backed system.
@@ -63,31 +64,56 @@ impl Backend {
     }
 }
 
-struct NativeTape(nhpid_jit::Kernel);
+/// How the JIT back end compiles: Cranelift's settings, and how many interpreted evaluations
+/// a block runs before its tapes are compiled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct JitOptions {
+    /// Cranelift's effort per function.
+    pub settings: nhpid_jit::Settings,
+    /// Interpreted evaluations of a block before it is compiled (`0`: on first use).
+    pub hot_after: u32,
+}
 
-impl TapeKernel for NativeTape {
-    fn eval(&self, inputs: &[f64], outputs: &mut [f64]) {
+/// Interpreted evaluations of a block before the JIT compiles it: the rent-or-buy rule, which
+/// bounds a command's cost at twice the better choice in hindsight, compiles once the time spent
+/// interpreting reaches the compile's cost. Both grow with the block's size, so their ratio —
+/// the break-even count of calls that `examples/bench_simulate.rs` prints per model — varies
+/// little between models; this is about the smallest model's (the unicycle's), so a short run
+/// (a 1 s simulation) stays interpreted and a sweep is native almost throughout.
+pub const HOT_AFTER: u32 = 2048;
+
+impl Default for JitOptions {
+    fn default() -> JitOptions {
+        JitOptions {
+            settings: nhpid_jit::Settings::default(),
+            hot_after: HOT_AFTER,
+        }
+    }
+}
+
+struct NativeBlock(nhpid_jit::BlockCode);
+
+impl BlockKernel for NativeBlock {
+    fn eval(&self, inputs: &[&[f64]], outputs: &mut [f64]) -> Result<(), &'static str> {
         self.0.eval(inputs, outputs)
     }
 }
 
-/// Compiles every tape of `eval` to native code and installs the kernels; on a host or a tape
-/// Cranelift cannot handle, leaves the interpreter in place and says so.
-pub(super) fn compile(eval: &mut Evaluator) -> Result<(), nhpid_jit::JitError> {
-    let mut jit = nhpid_jit::TapeJit::new()?;
-    for tape in eval.tapes() {
-        jit.add(tape)?;
+/// Compiles one block (with the blocks it calls inlined) into a module of its own, freed with
+/// the evaluator.
+struct BlockCompiler(nhpid_jit::Compiler);
+
+impl KernelCompiler for BlockCompiler {
+    fn compile(&self, block: &BlockView) -> Option<Box<dyn BlockKernel>> {
+        let code = self.0.compile_block(block).ok()?;
+        Some(Box::new(NativeBlock(code)))
     }
-    let kernels = jit
-        .finish()?
-        .into_iter()
-        .map(|k| Box::new(NativeTape(k)) as Box<dyn TapeKernel>)
-        .collect();
-    if eval.set_kernels(kernels) {
-        Ok(())
-    } else {
-        Err(nhpid_jit::JitError(
-            "one kernel per tape expected".to_string(),
-        ))
-    }
+}
+
+/// Installs the JIT on `eval` (blocks compile when hot); on a host Cranelift does not support,
+/// leaves the interpreter in place and says so.
+pub(super) fn install(eval: &mut Evaluator, options: JitOptions) -> Result<(), nhpid_jit::JitError> {
+    let compiler = nhpid_jit::Compiler::new(options.settings)?;
+    eval.set_compiler(Arc::new(BlockCompiler(compiler)), options.hot_after);
+    Ok(())
 }

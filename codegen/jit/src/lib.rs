@@ -1,14 +1,18 @@
-//! Native code for the symbolic core's tapes, compiled at run time with Cranelift.
+//! Native code for the symbolic core's tapes and the model's blocks, compiled at run time with
+//! Cranelift.
 //!
-//! A [`TapeJit`] collects [`Tape`]s, lowers each to one native function
-//! `fn(inputs: *const f64, outputs: *mut f64)` and finalises them together; a [`Kernel`] is a safe
-//! handle on one of them. The lowering is the interpreter's instruction sequence one for one
-//! (sums and products left to right, integer powers by the same square-and-multiply as
-//! `f64::powi`, the transcendental functions through the very Rust functions the interpreter and
-//! the generated code call), so a kernel's results are bitwise those of [`Tape::eval`].
+//! [`Compiler::compile_block`] turns a whole block of an `nhpid_model::Evaluator` — its tapes,
+//! fixed-size LU factorisations and solves, matrix products, and the blocks it calls, inlined —
+//! into one native function: nothing is dispatched or copied between steps at run time. A
+//! [`TapeJit`] compiles single [`Tape`]s to functions `fn(inputs: *const f64, outputs: *mut
+//! f64)`; a [`Kernel`] is a safe handle on one. The lowering is the interpreter's instruction
+//! sequence one for one (sums and products left to right, integer powers by the same
+//! square-and-multiply as `f64::powi`, the transcendental functions through the very Rust
+//! functions the interpreter and the generated code call, the LU's pivoting and skipped updates
+//! as the interpreter decides them), so the results are bitwise those of the interpreter.
 //!
-//! Memory: the compiled code lives in executable pages owned by the module; every kernel holds a
-//! reference to it, and the pages are released when the last kernel is dropped.
+//! Memory: the compiled code lives in executable pages owned by its module; every kernel (or
+//! block) holds a reference to it, and the pages are released when the last one is dropped.
 //!
 //! ```
 //! use nhpid_sym::{Ctx, Program, SymbolKind, Tape};
@@ -26,13 +30,16 @@
 //! assert_eq!(out[0], 0.3 * 2.0 + 0.3f64.sin());
 //! ```
 
+mod block;
 mod libcalls;
 mod lower;
 
-use cranelift_codegen::ir::AbiParam;
+use cranelift_codegen::ir::{AbiParam, InstBuilder, types};
+use cranelift_frontend::FunctionBuilder;
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::{FuncId, Module};
+use nhpid_model::BlockView;
 use nhpid_sym::Tape;
 use std::sync::{Arc, Mutex};
 
@@ -116,20 +123,42 @@ impl Kernel {
     }
 }
 
-/// Collects tapes and compiles them into one module.
-pub struct TapeJit {
-    module: JITModule,
-    ctx: cranelift_codegen::Context,
-    fctx: cranelift_frontend::FunctionBuilderContext,
-    libcalls: libcalls::Imports,
-    funcs: Vec<(FuncId, usize, usize)>,
+/// How much work Cranelift spends on each function.
+///
+/// The default is what `examples/bench_simulate.rs` measured to pay on the shipped models (its
+/// settings table): the tapes are straight-line code already simplified by the symbolic core, so
+/// the e-graph optimiser finds little, while the register allocator decides how many of the
+/// tape's values spill.
+///
+/// The default is `opt_level = "none"` with the backtracking register allocator.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Settings {
+    /// Cranelift's `opt_level = "speed"` (else `"none"`).
+    pub optimise: bool,
+    /// Cranelift's `regalloc_algorithm = "single_pass"` (else `"backtracking"`).
+    pub single_pass_regalloc: bool,
 }
 
-impl TapeJit {
-    /// A compiler for the host, or an error where Cranelift does not support it.
-    pub fn new() -> Result<TapeJit, JitError> {
+/// The host's code generator, configured once and shared by every module it starts (detecting
+/// the CPU's features and building the backend is the fixed part of a compile).
+#[derive(Clone)]
+pub struct Compiler {
+    isa: cranelift_codegen::isa::OwnedTargetIsa,
+}
+
+impl Compiler {
+    /// A code generator for the host with `settings`, or an error where Cranelift does not
+    /// support it.
+    pub fn new(settings: Settings) -> Result<Compiler, JitError> {
         let mut flags = settings::builder();
-        flags.set("opt_level", "speed").map_err(err)?;
+        let opt = if settings.optimise { "speed" } else { "none" };
+        flags.set("opt_level", opt).map_err(err)?;
+        let regalloc = if settings.single_pass_regalloc {
+            "single_pass"
+        } else {
+            "backtracking"
+        };
+        flags.set("regalloc_algorithm", regalloc).map_err(err)?;
         // The IR is straight-line code built by `lower` from a well-formed tape; the verifier
         // would cost about a fifth of the compile time (callgrind) to re-check it every time.
         // The tests build with the verifier on (debug assertions).
@@ -149,7 +178,13 @@ impl TapeJit {
             .map_err(err)?
             .finish(settings::Flags::new(flags))
             .map_err(err)?;
-        let mut builder = JITBuilder::with_isa(isa, cranelift_module::default_libcall_names());
+        Ok(Compiler { isa })
+    }
+
+    /// A fresh module: the tapes added to it are finalised (and freed) together.
+    pub fn module(&self) -> Result<TapeJit, JitError> {
+        let mut builder =
+            JITBuilder::with_isa(self.isa.clone(), cranelift_module::default_libcall_names());
         libcalls::register(&mut builder);
         let mut module = JITModule::new(builder);
         let libcalls = libcalls::Imports::declare(&mut module)?;
@@ -162,6 +197,152 @@ impl TapeJit {
         })
     }
 
+    /// Compiles a whole block (its steps and the blocks it calls) into one native function in
+    /// a module of its own.
+    pub fn compile_block(&self, view: &BlockView) -> Result<BlockCode, JitError> {
+        let mut jit = self.module()?;
+        let ptr = jit.module.target_config().pointer_type();
+        let sig = &mut jit.ctx.func.signature;
+        sig.params.push(AbiParam::new(ptr));
+        sig.params.push(AbiParam::new(ptr));
+        sig.returns.push(AbiParam::new(types::I32));
+        let id = jit
+            .module
+            .declare_anonymous_function(&jit.ctx.func.signature)
+            .map_err(err)?;
+        let group_lens: Vec<usize> = view.inputs.iter().map(|&(_, n)| n).collect();
+        if group_lens.len() > MAX_GROUPS {
+            return Err(JitError(format!("more than {MAX_GROUPS} input groups")));
+        }
+        let whats = {
+            let mut b = FunctionBuilder::new(&mut jit.ctx.func, &mut jit.fctx);
+            let entry = b.create_block();
+            b.append_block_params_for_function_params(entry);
+            b.switch_to_block(entry);
+            b.seal_block(entry);
+            let (inputs, outputs) = (b.block_params(entry)[0], b.block_params(entry)[1]);
+            let mut e = lower::Emitter::new(b, &mut jit.module, &jit.libcalls);
+            let mut l = block::BlockLowering::new(&mut e, inputs, ptr, &group_lens);
+            let lowered = l.top(view, outputs);
+            let whats = std::mem::take(&mut l.whats);
+            // A malformed view leaves the function unfinished; it is dropped, never defined.
+            if lowered.is_some() {
+                e.finish();
+            }
+            lowered.map(|()| whats)
+        };
+        let whats = whats.ok_or_else(|| {
+            JitError(format!(
+                "block `{}` reads a slot no step writes",
+                view.kind.name()
+            ))
+        })?;
+        jit.module
+            .define_function(id, &mut jit.ctx)
+            .map_err(|e| JitError(format!("{e:?}")))?;
+        jit.module.clear_context(&mut jit.ctx);
+        jit.module.finalize_definitions().map_err(err)?;
+        let p = jit.module.get_finalized_function(id);
+        let owner = Arc::new(CodeOwner {
+            module: Mutex::new(Some(jit.module)),
+        });
+        Ok(BlockCode {
+            // SAFETY: `p` is the entry of a function defined with the signature
+            // `(ptr, ptr) -> i32` under the host's default calling convention, which is
+            // `extern "C"`'s; it stays valid while `owner` (held by the block) lives.
+            code: unsafe { std::mem::transmute::<*const u8, BlockFn>(p) },
+            group_lens,
+            n_outputs: view.outputs.output_len(),
+            whats,
+            _owner: owner,
+        })
+    }
+
+    /// Compiles `tapes` into one module: one kernel per tape, in order.
+    pub fn compile(&self, tapes: &[&Tape]) -> Result<Vec<Kernel>, JitError> {
+        let mut jit = self.module()?;
+        for t in tapes {
+            jit.add(t)?;
+        }
+        jit.finish()
+    }
+}
+
+/// The signature of a compiled block: a pointer to one pointer per input group, the outputs;
+/// 0 or the failing factorisation's code returned.
+type BlockFn = extern "C" fn(*const *const f64, *mut f64) -> u32;
+
+/// The most input groups a block reads (`nhpid_model::InputGroup` has eleven).
+const MAX_GROUPS: usize = 16;
+
+/// One compiled block ([`Compiler::compile_block`]): what the interpreter computes for it,
+/// tapes, factorisations and calls together.
+pub struct BlockCode {
+    code: BlockFn,
+    /// The length of each input group.
+    group_lens: Vec<usize>,
+    n_outputs: usize,
+    /// The `what` of each factorisation, by error code − 1.
+    whats: Vec<&'static str>,
+    _owner: Arc<CodeOwner>,
+}
+
+impl BlockCode {
+    /// Evaluates into `outputs`; `inputs` holds one slice per input group of the block's view,
+    /// in order. `Err(what)` names the factorisation found singular (the outputs are then not
+    /// written).
+    ///
+    /// # Panics
+    /// If there are not as many groups as the block reads, or a group or `outputs` is shorter
+    /// than the block's.
+    pub fn eval(&self, inputs: &[&[f64]], outputs: &mut [f64]) -> Result<(), &'static str> {
+        assert!(
+            inputs.len() == self.group_lens.len() && outputs.len() >= self.n_outputs,
+            "block called with {} groups / {} outputs, needs {} / {}",
+            inputs.len(),
+            outputs.len(),
+            self.group_lens.len(),
+            self.n_outputs
+        );
+        let mut groups = [std::ptr::null::<f64>(); MAX_GROUPS];
+        for ((p, g), &n) in groups.iter_mut().zip(inputs).zip(&self.group_lens) {
+            assert!(g.len() >= n, "input group of {} values, needs {n}", g.len());
+            *p = g.as_ptr();
+        }
+        // SAFETY: `code` was compiled by `Compiler::compile_block` from a view whose input group
+        // `g` is read at `groups[g][..group_lens[g]]` and whose outputs are
+        // `outputs[..n_outputs]`; the lowering addresses only those offsets (everything else
+        // lives in registers or Cranelift's own stack frame), all lengths checked above; the
+        // code stays mapped while `_owner` lives and calls only the `extern "C"` functions of
+        // `libcalls`.
+        let code = (self.code)(groups.as_ptr(), outputs.as_mut_ptr());
+        match code {
+            0 => Ok(()),
+            c => Err(self
+                .whats
+                .get(c as usize - 1)
+                .copied()
+                .unwrap_or("native block")),
+        }
+    }
+}
+
+/// Collects tapes and compiles them into one module.
+pub struct TapeJit {
+    module: JITModule,
+    ctx: cranelift_codegen::Context,
+    fctx: cranelift_frontend::FunctionBuilderContext,
+    libcalls: libcalls::Imports,
+    funcs: Vec<(FuncId, usize, usize)>,
+}
+
+impl TapeJit {
+    /// A module for the host with the default [`Settings`], or an error where Cranelift does
+    /// not support it.
+    pub fn new() -> Result<TapeJit, JitError> {
+        Compiler::new(Settings::default())?.module()
+    }
+
     /// Compiles `tape`; the returned index is its kernel's position in [`TapeJit::finish`]'s
     /// list.
     pub fn add(&mut self, tape: &Tape) -> Result<usize, JitError> {
@@ -172,13 +353,31 @@ impl TapeJit {
             .module
             .declare_anonymous_function(&self.ctx.func.signature)
             .map_err(err)?;
-        lower::lower(
-            tape,
-            &mut self.ctx.func,
-            &mut self.fctx,
-            &mut self.module,
-            &self.libcalls,
-        );
+        let lowered = {
+            let mut b = FunctionBuilder::new(&mut self.ctx.func, &mut self.fctx);
+            let entry = b.create_block();
+            b.append_block_params_for_function_params(entry);
+            b.switch_to_block(entry);
+            b.seal_block(entry);
+            let (inputs, outputs) = (b.block_params(entry)[0], b.block_params(entry)[1]);
+            let mut e = lower::Emitter::new(b, &mut self.module, &self.libcalls);
+            let mut src = lower::FromPointer {
+                base: inputs,
+                loaded: vec![None; tape.input_len()],
+            };
+            let stored = e.tape(tape, &mut src).and_then(|outs| {
+                outs.into_iter()
+                    .enumerate()
+                    .try_for_each(|(i, v)| lower::store(&mut e.b, outputs, i, v))
+            });
+            e.b.ins().return_(&[]);
+            e.finish();
+            stored
+        };
+        if lowered.is_none() {
+            self.module.clear_context(&mut self.ctx);
+            return Err(JitError("a tape reads a register it never writes".to_string()));
+        }
         let defined = self.module.define_function(id, &mut self.ctx);
         self.module.clear_context(&mut self.ctx);
         defined.map_err(|e| JitError(format!("{e:?}")))?;
@@ -224,4 +423,5 @@ impl TapeJit {
 const _: fn() = || {
     fn shareable<T: Send + Sync>() {}
     shareable::<Kernel>();
+    shareable::<BlockCode>();
 };

@@ -12,7 +12,8 @@ use nhpid_sym::HashMap;
 use nhpid_sym::{Ctx, Id, Program, SymError, Tape};
 
 mod kernel;
-pub use kernel::TapeKernel;
+pub use kernel::{BlockKernel, BlockView, KernelCompiler, StepView};
+use kernel::Native;
 
 /// Numeric inputs of a block; groups a block does not read may be empty.
 #[derive(Clone, Copy, Debug, Default)]
@@ -91,8 +92,6 @@ enum Op {
         tape: Tape,
         avail: usize,
         first: usize,
-        /// Native code for `tape`, when a back end compiled it ([`Evaluator::set_kernels`]).
-        kernel: Option<Box<dyn TapeKernel>>,
     },
     Factor {
         id: usize,
@@ -123,11 +122,22 @@ enum Op {
     },
 }
 
-#[derive(Clone, Copy)]
-enum Source {
+/// How many input groups there are (`Time` is [`InputGroup`]'s last variant): a block reads each
+/// at most once.
+const INPUT_GROUPS: usize = InputGroup::Time as usize + 1;
+
+/// Where a plan step reads a value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Source {
+    /// A slot of the block's register file (its inputs, then its auxiliary symbols).
     Slot(usize),
+    /// A constant.
     Const(f64),
 }
+
+/// A factorisation's pivot is singular when its magnitude is not above this multiple of the
+/// matrix's largest entry.
+pub const PIVOT_TOLERANCE: f64 = 1e-13;
 
 struct Compiled {
     kind: BlockKind,
@@ -138,8 +148,9 @@ struct Compiled {
     /// `(rows, cols)` of each bound matrix.
     matrix_shapes: Vec<(usize, usize)>,
     outputs: Tape,
-    outputs_kernel: Option<Box<dyn TapeKernel>>,
     output_len: usize,
+    /// The block's native code, once a [`KernelCompiler`] has compiled it.
+    native: Native,
 }
 
 /// Per-thread scratch space for an [`Evaluator`].
@@ -156,6 +167,10 @@ pub struct Workspace {
 /// Compiled tapes of every block of a model.
 pub struct Evaluator {
     blocks: Vec<Compiled>,
+    /// Index into `blocks` by `BlockKind as usize` (looked up on every evaluation).
+    by_kind: [Option<usize>; BlockKind::ALL.len()],
+    /// The back end that compiles a block's tapes once it is hot ([`Evaluator::set_compiler`]).
+    compiler: Option<kernel::Hook>,
     max_slots: usize,
     max_scratch: usize,
     max_factor: usize,
@@ -201,7 +216,6 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
                     tape: Tape::from_program(&p),
                     avail,
                     first: avail,
-                    kernel: None,
                 });
                 avail += targets.len();
             }
@@ -286,9 +300,32 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
         factor_dims,
         matrix_shapes,
         outputs: Tape::from_program(&p),
-        outputs_kernel: None,
         output_len: outs.len(),
+        native: Native::default(),
     })
+}
+
+/// Evaluates `b` through its native code `k`, the input groups passed as they are.
+fn native(
+    b: &Compiled,
+    k: &dyn BlockKernel,
+    inputs: &BlockInputs,
+    out: &mut [f64],
+) -> Result<(), EvalError> {
+    let mut groups: [&[f64]; INPUT_GROUPS] = [&[]; INPUT_GROUPS];
+    for (dst, &(g, len)) in groups.iter_mut().zip(&b.inputs) {
+        let src = inputs.group(g);
+        if src.len() != len {
+            return Err(EvalError::InputLength {
+                group: g,
+                got: src.len(),
+                expected: len,
+            });
+        }
+        *dst = src;
+    }
+    k.eval(&groups[..b.inputs.len()], &mut out[..b.output_len])
+        .map_err(|what| EvalError::Singular { what })
 }
 
 /// How deep `block`'s chain of calls goes (0: it calls nothing).
@@ -318,7 +355,7 @@ fn lu_factor(a: &mut [f64], piv: &mut [usize], k: usize) -> bool {
                 best = r;
             }
         }
-        if !(a[best * k + c].abs() > 1e-13 * scale) {
+        if !(a[best * k + c].abs() > PIVOT_TOLERANCE * scale) {
             return false;
         }
         if best != c {
@@ -339,6 +376,22 @@ fn lu_factor(a: &mut [f64], piv: &mut [usize], k: usize) -> bool {
         }
     }
     true
+}
+
+/// `M⁻¹ b` for a row-major `k × k` matrix `m` exactly as a block's [`Step::Factor`] and
+/// [`Step::Solve`] evaluate it (LU with partial pivoting, then substitution): the reference other
+/// back ends are checked against. `None` when the matrix is singular.
+pub fn reference_solve(m: &[f64], b: &[f64]) -> Option<Vec<f64>> {
+    let k = b.len();
+    if m.len() != k * k {
+        return None;
+    }
+    let (mut a, mut piv, mut x) = (m.to_vec(), vec![0; k], vec![0.0; k]);
+    if !lu_factor(&mut a, &mut piv, k) {
+        return None;
+    }
+    lu_solve(&a, &piv, k, b, &mut x);
+    Some(x)
 }
 
 fn lu_solve(a: &[f64], piv: &[usize], k: usize, b: &[f64], x: &mut [f64]) {
@@ -425,8 +478,14 @@ impl Evaluator {
             .map(|b| call_depth(model, b))
             .max()
             .unwrap_or(0);
+        let mut by_kind = [None; BlockKind::ALL.len()];
+        for (i, b) in blocks.iter().enumerate() {
+            by_kind[b.kind as usize] = Some(i);
+        }
         Ok(Evaluator {
             blocks,
+            by_kind,
+            compiler: None,
             max_slots,
             max_scratch,
             max_factor,
@@ -460,15 +519,16 @@ impl Evaluator {
 
     /// Whether the model has (and this evaluator compiled) a block of `kind`.
     pub fn has_block(&self, kind: BlockKind) -> bool {
-        self.blocks.iter().any(|b| b.kind == kind)
+        self.by_kind[kind as usize].is_some()
+    }
+
+    fn block(&self, kind: BlockKind) -> Option<&Compiled> {
+        self.by_kind[kind as usize].map(|i| &self.blocks[i])
     }
 
     /// Number of output scalars of a block.
     pub fn output_len(&self, kind: BlockKind) -> Option<usize> {
-        self.blocks
-            .iter()
-            .find(|b| b.kind == kind)
-            .map(|b| b.output_len)
+        self.block(kind).map(|b| b.output_len)
     }
 
     /// Evaluate one block into `out` (length [`Self::output_len`]).
@@ -480,10 +540,24 @@ impl Evaluator {
         out: &mut [f64],
     ) -> Result<(), EvalError> {
         let b = self
-            .blocks
-            .iter()
-            .find(|b| b.kind == kind)
+            .block(kind)
             .ok_or(EvalError::MissingBlock(kind.name()))?;
+        match self.kernel(b) {
+            Some(k) => native(b, k, inputs, out),
+            None => self.interpret(b, inputs, ws, out),
+        }
+    }
+
+    /// The interpreter: every step of `b` in order, through the workspace. Kept out of line so
+    /// that a native block's call does not pay for its frame.
+    #[inline(never)]
+    fn interpret(
+        &self,
+        b: &Compiled,
+        inputs: &BlockInputs,
+        ws: &mut Workspace,
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         let mut at = 0;
         for &(g, len) in &b.inputs {
             let src = inputs.group(g);
@@ -511,18 +585,10 @@ impl Evaluator {
         };
         for op in &b.ops {
             match op {
-                Op::Tape {
-                    tape,
-                    avail,
-                    first,
-                    kernel,
-                } => {
+                Op::Tape { tape, avail, first } => {
                     let n = tape.output_len();
                     let (head, tail) = slots.split_at_mut(*first);
-                    match kernel {
-                        Some(k) => k.eval(&head[..*avail], &mut tail[..n]),
-                        None => tape.eval(&head[..*avail], &mut tail[..n], scratch),
-                    }
+                    tape.eval(&head[..*avail], &mut tail[..n], scratch);
                 }
                 Op::Factor {
                     id,
@@ -585,12 +651,8 @@ impl Evaluator {
                 }
             }
         }
-        match &b.outputs_kernel {
-            Some(k) => k.eval(&slots[..b.slots], &mut out[..b.output_len]),
-            None => b
-                .outputs
-                .eval(&slots[..b.slots], &mut out[..b.output_len], scratch),
-        }
+        b.outputs
+            .eval(&slots[..b.slots], &mut out[..b.output_len], scratch);
         Ok(())
     }
 }

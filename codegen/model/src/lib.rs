@@ -40,7 +40,10 @@ mod tracking;
 pub use blocks::Geometry;
 pub use cost::CostModel;
 pub use error::ModelError;
-pub use eval::{BlockInputs, EvalError, Evaluator, TapeKernel, Workspace};
+pub use eval::{
+    BlockInputs, BlockKernel, BlockView, EvalError, Evaluator, KernelCompiler, PIVOT_TOLERANCE,
+    Source, StepView, Workspace, reference_solve,
+};
 pub use feasibility::{SAMPLES, TOLERANCE, Violation, WINDOW, worst_violation};
 pub use frame::Frame;
 pub use matrix::Mat;

@@ -1,53 +1,238 @@
-//! Other back ends for an [`Evaluator`]'s tapes: the interpreter keeps the plan (factorisations,
-//! solves, bound matrices, calls) and hands each straight-line tape to a kernel — native code
-//! from a run-time compiler — that computes exactly what [`Tape::eval`] does.
+//! Another back end for an [`Evaluator`]'s blocks: a run-time compiler turns a whole block — its
+//! tapes, factorisations, solves, matrix products and the blocks it calls — into one native
+//! function that computes exactly what the interpreter does ([`BlockView`] is what it reads).
+//!
+//! Compilation is per block and lazy: a block is compiled the first time it is evaluated after
+//! it has run `hot_after` times interpreted ([`Evaluator::set_compiler`]), so a command pays only
+//! for the blocks it calls often enough to repay the compile. Native code and interpreter give
+//! the same bits, so where the switch happens does not show in any result.
 
-use super::{Evaluator, Op};
+use super::{Compiled, Evaluator, Op, PIVOT_TOLERANCE, Source};
+use crate::plan::{BlockKind, InputGroup};
 use nhpid_sym::Tape;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::{Arc, OnceLock};
 
-/// Evaluates one tape: reads `inputs[..tape.input_len()]`, writes
-/// `outputs[..tape.output_len()]`, with the same values as [`Tape::eval`].
-pub trait TapeKernel: Send + Sync {
-    /// Evaluates into `outputs`.
-    fn eval(&self, inputs: &[f64], outputs: &mut [f64]);
+/// One compiled block: reads the block's input groups (one slice per entry of
+/// [`BlockView::inputs`], in that order, each of its length), writes its outputs; the same
+/// values and the same errors as [`Evaluator::eval`]'s interpreter. The groups are passed as
+/// they are, so nothing is copied on the way in.
+pub trait BlockKernel: Send + Sync {
+    /// Evaluates into `outputs`; `Err(what)` names the factorisation found singular (the
+    /// interpreter's [`EvalError::Singular`](super::EvalError::Singular)).
+    fn eval(&self, inputs: &[&[f64]], outputs: &mut [f64]) -> Result<(), &'static str>;
+}
+
+/// Compiles one block ([`Evaluator::block_view`]); `None` when it cannot (the block then stays
+/// interpreted).
+pub trait KernelCompiler: Send + Sync {
+    /// The native code of `block`.
+    fn compile(&self, block: &BlockView) -> Option<Box<dyn BlockKernel>>;
+}
+
+/// A block as the interpreter runs it. Its register file holds the inputs in `inputs`' order
+/// (slots `0..`), then each step's results in step order; every step reads slots written
+/// before it.
+pub struct BlockView<'a> {
+    /// The block.
+    pub kind: BlockKind,
+    /// The input groups read, in slot order, with their lengths.
+    pub inputs: &'a [(InputGroup, usize)],
+    /// Size of the register file.
+    pub slots: usize,
+    /// The steps, in evaluation order.
+    pub steps: Vec<StepView<'a>>,
+    /// The outputs: reads `slots[..outputs.input_len()]`.
+    pub outputs: &'a Tape,
+    /// A pivot is singular when `!(|pivot| > pivot_tolerance · max |entry|)`.
+    pub pivot_tolerance: f64,
+}
+
+/// One step of a [`BlockView`].
+pub enum StepView<'a> {
+    /// `slots[first..first + tape.output_len()] = tape(slots[..tape.input_len()])`.
+    Tape {
+        /// The straight-line code.
+        tape: &'a Tape,
+        /// Its first result slot.
+        first: usize,
+    },
+    /// LU with partial pivoting (in the interpreter's order: the first row of largest
+    /// magnitude pivots, rows swap whole, a zero multiplier skips its row update) of the
+    /// `dim × dim` row-major `entries`, kept as factorisation `id`; singular: `Err(what)`.
+    Factor {
+        /// The factorisation's number within the block.
+        id: usize,
+        /// The matrix dimension.
+        dim: usize,
+        /// The entries, row-major.
+        entries: &'a [Source],
+        /// The matrix named in the error.
+        what: &'static str,
+    },
+    /// `slots[first..first + dim] = M⁻¹ rhs` with factorisation `id`: permute, forward and
+    /// back substitution.
+    Solve {
+        /// The factorisation.
+        id: usize,
+        /// The right-hand side.
+        rhs: &'a [Source],
+        /// Its first result slot.
+        first: usize,
+    },
+    /// Binds the `rows × cols` row-major `entries` as matrix `id`.
+    Matrix {
+        /// The matrix's number within the block.
+        id: usize,
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+        /// The entries, row-major.
+        entries: &'a [Source],
+    },
+    /// `slots[first..] = M vector` (or `Mᵀ vector`), each entry a sum from `0.0` in column
+    /// order.
+    Apply {
+        /// The matrix.
+        id: usize,
+        /// Multiply by the transpose.
+        transpose: bool,
+        /// The vector.
+        vector: &'a [Source],
+        /// Its first result slot.
+        first: usize,
+    },
+    /// `slots[first..first + callee's output length] = callee(the same inputs)`.
+    Call {
+        /// The block called (it reads a subset of this block's input groups).
+        callee: Box<BlockView<'a>>,
+        /// Its first result slot.
+        first: usize,
+    },
+}
+
+/// The installed compiler and after how many interpreted evaluations a block is compiled.
+pub(super) struct Hook {
+    compiler: Arc<dyn KernelCompiler>,
+    hot_after: u32,
+}
+
+/// One block's native code: compiled at most once, shared by every thread evaluating it.
+#[derive(Default)]
+pub(super) struct Native {
+    /// `Some(None)`: the compiler refused the block.
+    kernel: OnceLock<Option<Box<dyn BlockKernel>>>,
+    /// Interpreted evaluations so far (counted only until the block is compiled).
+    calls: AtomicU32,
 }
 
 impl Evaluator {
-    /// Every tape of every block, in a fixed order (block by block, its compute steps then its
-    /// outputs): the order [`Evaluator::set_kernels`] expects.
-    pub fn tapes(&self) -> Vec<&Tape> {
-        let mut all = Vec::new();
-        for b in &self.blocks {
-            for op in &b.ops {
-                if let Op::Tape { tape, .. } = op {
-                    all.push(tape);
-                }
-            }
-            all.push(&b.outputs);
-        }
-        all
+    /// The block of `kind` as a compiler reads it; `None` when the model has no such block.
+    pub fn block_view(&self, kind: BlockKind) -> Option<BlockView<'_>> {
+        self.block(kind).map(|b| self.view(b))
     }
 
-    /// Evaluate the tapes through `kernels`, one per entry of [`Evaluator::tapes`] in that order.
-    /// Returns `false` (and changes nothing) when the count does not match.
-    pub fn set_kernels(&mut self, kernels: Vec<Box<dyn TapeKernel>>) -> bool {
-        if kernels.len() != self.tapes().len() {
-            return false;
+    fn view<'a>(&'a self, b: &'a Compiled) -> BlockView<'a> {
+        let steps = b
+            .ops
+            .iter()
+            .filter_map(|op| {
+                Some(match op {
+                    Op::Tape { tape, first, .. } => StepView::Tape {
+                        tape,
+                        first: *first,
+                    },
+                    Op::Factor {
+                        id,
+                        dim,
+                        entries,
+                        what,
+                    } => StepView::Factor {
+                        id: *id,
+                        dim: *dim,
+                        entries,
+                        what: *what,
+                    },
+                    Op::Solve { id, rhs, first } => StepView::Solve {
+                        id: *id,
+                        rhs,
+                        first: *first,
+                    },
+                    Op::Matrix { id, entries } => {
+                        let (rows, cols) = b.matrix_shapes[*id];
+                        StepView::Matrix {
+                            id: *id,
+                            rows,
+                            cols,
+                            entries,
+                        }
+                    }
+                    Op::Apply {
+                        id,
+                        transpose,
+                        vector,
+                        first,
+                    } => StepView::Apply {
+                        id: *id,
+                        transpose: *transpose,
+                        vector,
+                        first: *first,
+                    },
+                    Op::Call { callee, first, .. } => StepView::Call {
+                        callee: Box::new(self.view(self.block(*callee)?)),
+                        first: *first,
+                    },
+                })
+            })
+            .collect();
+        BlockView {
+            kind: b.kind,
+            inputs: &b.inputs,
+            slots: b.slots,
+            steps,
+            outputs: &b.outputs,
+            pivot_tolerance: PIVOT_TOLERANCE,
         }
-        let mut kernels = kernels.into_iter();
-        for b in &mut self.blocks {
-            for op in &mut b.ops {
-                if let Op::Tape { kernel, .. } = op {
-                    *kernel = kernels.next();
-                }
-            }
-            b.outputs_kernel = kernels.next();
-        }
-        true
     }
 
-    /// Whether the tapes run as kernels ([`Evaluator::set_kernels`]) rather than interpreted.
-    pub fn has_kernels(&self) -> bool {
-        self.blocks.iter().any(|b| b.outputs_kernel.is_some())
+    /// Evaluate each block through `compiler`'s native code once the block has been evaluated
+    /// `hot_after` times by the interpreter (`0`: compile on first use). Blocks already compiled
+    /// by an earlier compiler keep their code.
+    pub fn set_compiler(&mut self, compiler: Arc<dyn KernelCompiler>, hot_after: u32) {
+        self.compiler = Some(Hook {
+            compiler,
+            hot_after,
+        });
+    }
+
+    /// Whether a compiler is installed ([`Evaluator::set_compiler`]).
+    pub fn has_compiler(&self) -> bool {
+        self.compiler.is_some()
+    }
+
+    /// The blocks that run as native code so far, in the model's block order.
+    pub fn compiled_blocks(&self) -> Vec<BlockKind> {
+        self.blocks
+            .iter()
+            .filter(|b| matches!(b.native.kernel.get(), Some(Some(_))))
+            .map(|b| b.kind)
+            .collect()
+    }
+
+    /// The native code `b` runs with now, compiling it if this evaluation makes the block hot.
+    pub(super) fn kernel<'a>(&self, b: &'a Compiled) -> Option<&'a dyn BlockKernel> {
+        if let Some(k) = b.native.kernel.get() {
+            return k.as_deref();
+        }
+        let hook = self.compiler.as_ref()?;
+        let before = b.native.calls.fetch_add(1, Ordering::Relaxed);
+        if before < hook.hot_after {
+            return None;
+        }
+        b.native
+            .kernel
+            .get_or_init(|| hook.compiler.compile(&self.view(b)))
+            .as_deref()
     }
 }
