@@ -92,6 +92,15 @@ impl Frame {
         }
     }
 
+    fn read_all(
+        &mut self,
+        top: &mut TopInputs,
+        b: &mut FunctionBuilder,
+        sources: &[Source],
+    ) -> Option<Vec<Value>> {
+        sources.iter().map(|s| self.read(top, b, s)).collect()
+    }
+
     fn write(&mut self, first: usize, values: Vec<Value>) -> Option<()> {
         let dst = self.slots.get_mut(first..first + values.len())?;
         for (d, v) in dst.iter_mut().zip(values) {
@@ -185,24 +194,15 @@ impl<'e, 'a, 'b> BlockLowering<'e, 'a, 'b> {
                     entries,
                     what,
                 } => {
-                    let a = entries
-                        .iter()
-                        .map(|s| f.read(&mut self.top, &mut self.e.b, s))
-                        .collect::<Option<Vec<_>>>()?;
+                    let a = f.read_all(&mut self.top, &mut self.e.b, entries)?;
                     if a.len() != dim * dim {
                         return None;
                     }
                     let lu = self.factor(a, *dim, view.pivot_tolerance, *what)?;
-                    if lus.len() <= *id {
-                        lus.resize_with(id + 1, || None);
-                    }
-                    lus[*id] = Some(lu);
+                    put(&mut lus, *id, lu);
                 }
                 StepView::Solve { id, rhs, first } => {
-                    let b = rhs
-                        .iter()
-                        .map(|s| f.read(&mut self.top, &mut self.e.b, s))
-                        .collect::<Option<Vec<_>>>()?;
+                    let b = f.read_all(&mut self.top, &mut self.e.b, rhs)?;
                     let lu = lus.get(*id)?.as_ref()?;
                     let x = self.solve(lu, b)?;
                     f.write(*first, x)?;
@@ -213,17 +213,11 @@ impl<'e, 'a, 'b> BlockLowering<'e, 'a, 'b> {
                     cols,
                     entries,
                 } => {
-                    let m = entries
-                        .iter()
-                        .map(|s| f.read(&mut self.top, &mut self.e.b, s))
-                        .collect::<Option<Vec<_>>>()?;
+                    let m = f.read_all(&mut self.top, &mut self.e.b, entries)?;
                     if m.len() != rows * cols {
                         return None;
                     }
-                    if matrices.len() <= *id {
-                        matrices.resize_with(id + 1, || None);
-                    }
-                    matrices[*id] = Some((*rows, *cols, m));
+                    put(&mut matrices, *id, (*rows, *cols, m));
                 }
                 StepView::Apply {
                     id,
@@ -231,10 +225,7 @@ impl<'e, 'a, 'b> BlockLowering<'e, 'a, 'b> {
                     vector,
                     first,
                 } => {
-                    let x = vector
-                        .iter()
-                        .map(|s| f.read(&mut self.top, &mut self.e.b, s))
-                        .collect::<Option<Vec<_>>>()?;
+                    let x = f.read_all(&mut self.top, &mut self.e.b, vector)?;
                     let (r, c, m) = matrices.get(*id)?.as_ref()?;
                     let y = self.apply(m, *r, *c, *transpose, &x)?;
                     f.write(*first, y)?;
@@ -412,6 +403,14 @@ impl<'e, 'a, 'b> BlockLowering<'e, 'a, 'b> {
         }
         Some(y)
     }
+}
+
+/// `list[id] = Some(x)`, growing the list as needed.
+fn put<T>(list: &mut Vec<Option<T>>, id: usize, x: T) {
+    if list.len() <= id {
+        list.resize_with(id + 1, || None);
+    }
+    list[id] = Some(x);
 }
 
 /// For each input slot of a callee, the top-level input it is: the callee reads a subset of the

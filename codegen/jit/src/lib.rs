@@ -216,11 +216,7 @@ impl Compiler {
         }
         let whats = {
             let mut b = FunctionBuilder::new(&mut jit.ctx.func, &mut jit.fctx);
-            let entry = b.create_block();
-            b.append_block_params_for_function_params(entry);
-            b.switch_to_block(entry);
-            b.seal_block(entry);
-            let (inputs, outputs) = (b.block_params(entry)[0], b.block_params(entry)[1]);
+            let (inputs, outputs) = lower::entry(&mut b);
             let mut e = lower::Emitter::new(b, &mut jit.module, &jit.libcalls);
             let mut l = block::BlockLowering::new(&mut e, inputs, ptr, &group_lens);
             let lowered = l.top(view, outputs);
@@ -355,11 +351,7 @@ impl TapeJit {
             .map_err(err)?;
         let lowered = {
             let mut b = FunctionBuilder::new(&mut self.ctx.func, &mut self.fctx);
-            let entry = b.create_block();
-            b.append_block_params_for_function_params(entry);
-            b.switch_to_block(entry);
-            b.seal_block(entry);
-            let (inputs, outputs) = (b.block_params(entry)[0], b.block_params(entry)[1]);
+            let (inputs, outputs) = lower::entry(&mut b);
             let mut e = lower::Emitter::new(b, &mut self.module, &self.libcalls);
             let mut src = lower::FromPointer {
                 base: inputs,

@@ -48,6 +48,15 @@ impl TapeInputs for FromPointer {
     }
 }
 
+/// Starts the function at its entry block; its two pointer parameters.
+pub(crate) fn entry(b: &mut FunctionBuilder) -> (Value, Value) {
+    let entry = b.create_block();
+    b.append_block_params_for_function_params(entry);
+    b.switch_to_block(entry);
+    b.seal_block(entry);
+    (b.block_params(entry)[0], b.block_params(entry)[1])
+}
+
 /// `base[index]` as an `f64` load.
 pub(crate) fn load(b: &mut FunctionBuilder, base: Value, index: usize) -> Option<Value> {
     let offset = i32::try_from(8 * index).ok()?;

@@ -43,6 +43,19 @@ pub struct BlockInputs<'a> {
 }
 
 impl<'a> BlockInputs<'a> {
+    /// Group `g`, which the block reads as `len` values.
+    fn group_of_len(&self, g: InputGroup, len: usize) -> Result<&'a [f64], EvalError> {
+        let src = self.group(g);
+        if src.len() != len {
+            return Err(EvalError::InputLength {
+                group: g,
+                got: src.len(),
+                expected: len,
+            });
+        }
+        Ok(src)
+    }
+
     fn group(&self, g: InputGroup) -> &'a [f64] {
         match g {
             InputGroup::Config => self.config,
@@ -314,15 +327,7 @@ fn native(
 ) -> Result<(), EvalError> {
     let mut groups: [&[f64]; INPUT_GROUPS] = [&[]; INPUT_GROUPS];
     for (dst, &(g, len)) in groups.iter_mut().zip(&b.inputs) {
-        let src = inputs.group(g);
-        if src.len() != len {
-            return Err(EvalError::InputLength {
-                group: g,
-                got: src.len(),
-                expected: len,
-            });
-        }
-        *dst = src;
+        *dst = inputs.group_of_len(g, len)?;
     }
     k.eval(&groups[..b.inputs.len()], &mut out[..b.output_len])
         .map_err(|what| EvalError::Singular { what })
@@ -560,14 +565,7 @@ impl Evaluator {
     ) -> Result<(), EvalError> {
         let mut at = 0;
         for &(g, len) in &b.inputs {
-            let src = inputs.group(g);
-            if src.len() != len {
-                return Err(EvalError::InputLength {
-                    group: g,
-                    got: src.len(),
-                    expected: len,
-                });
-            }
+            let src = inputs.group_of_len(g, len)?;
             ws.slots[at..at + len].copy_from_slice(src);
             at += len;
         }
