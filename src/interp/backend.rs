@@ -74,12 +74,12 @@ pub struct JitOptions {
     pub hot_after: u32,
 }
 
-/// Interpreted evaluations of a block before the JIT compiles it: the rent-or-buy rule, which
-/// bounds a command's cost at twice the better choice in hindsight, compiles once the time spent
-/// interpreting reaches the compile's cost. Both grow with the block's size, so their ratio —
-/// the break-even count of calls that `examples/bench_simulate.rs` prints per model — varies
-/// little between models; this is about the smallest model's (the unicycle's), so a short run
-/// (a 1 s simulation) stays interpreted and a sweep is native almost throughout.
+/// Interpreted evaluations of a block before the JIT compiles it. The rent-or-buy rule compiles
+/// once the time spent interpreting reaches the compile's cost: that break-even count of calls,
+/// which `examples/bench_simulate.rs` prints per model, is largest for the smallest model (the
+/// unicycle, whose interpreter is already cheap), and this is about that count, so a short run of
+/// a small model (a 1 s simulation) stays interpreted. Larger models break even after fewer calls
+/// and so interpret longer than the rule asks before they compile.
 pub const HOT_AFTER: u32 = 2048;
 
 impl Default for JitOptions {
