@@ -9,6 +9,7 @@ mod critical;
 mod factor_examples;
 mod factor_groups;
 mod jit_agreement;
+mod jit_lazy;
 mod sweep;
 mod tracking;
 mod tune;
