@@ -3,11 +3,13 @@
 //! is `--lyapunov 1,2,3,4`, `search=True` is `--search`. The command line's parser then checks
 //! and converts them, so the keywords have the flags' names, defaults, checks and messages.
 
-use clap::{ArgAction, CommandFactory, Parser};
+use clap::{ArgAction, CommandFactory, FromArgMatches};
 use nhpid::cli::{Cli, Command};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt, PyString};
+use std::collections::HashMap;
+use std::sync::{Mutex, MutexGuard, OnceLock};
 
 /// Flags no method takes as a keyword: `--set` and `--route` belong to `load` (the System is
 /// built with them), output files are the caller's business in Python (`to_json()`), and
@@ -28,19 +30,45 @@ fn keyword_of(long: &str) -> String {
     }
 }
 
-/// The flags of `command` that are keywords: (keyword, argument).
-fn keyword_args(command: &str) -> PyResult<Vec<(String, clap::Arg)>> {
-    let cli = Cli::command();
-    let sub = cli
-        .find_subcommand(command)
-        .ok_or_else(|| PyValueError::new_err(format!("no command `{command}`")))?;
-    Ok(sub
-        .get_arguments()
-        .filter_map(|a| {
-            let long = a.get_long()?;
-            (!NOT_KEYWORDS.contains(&long)).then(|| (keyword_of(long), a.clone()))
+/// The command line's parser, built once: building it (every command, every flag) costs more
+/// than a parse.
+fn parser() -> MutexGuard<'static, clap::Command> {
+    static PARSER: OnceLock<Mutex<clap::Command>> = OnceLock::new();
+    PARSER
+        .get_or_init(|| {
+            let mut cli = Cli::command();
+            cli.build();
+            Mutex::new(cli)
         })
-        .collect())
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+}
+
+/// The flags of `command` that are keywords: (keyword, argument), for every command once a
+/// process.
+fn keyword_args(command: &str) -> PyResult<&'static [(String, clap::Arg)]> {
+    static TABLES: OnceLock<HashMap<String, Vec<(String, clap::Arg)>>> = OnceLock::new();
+    let tables = TABLES.get_or_init(|| {
+        // The commands as declared: the parser, once built, also lists the global and the
+        // generated flags (`--help`) under every command.
+        Cli::command()
+            .get_subcommands()
+            .map(|sub| {
+                let keywords = sub
+                    .get_arguments()
+                    .filter_map(|a| {
+                        let long = a.get_long()?;
+                        (!NOT_KEYWORDS.contains(&long)).then(|| (keyword_of(long), a.clone()))
+                    })
+                    .collect();
+                (sub.get_name().to_string(), keywords)
+            })
+            .collect()
+    });
+    tables
+        .get(command)
+        .map(Vec::as_slice)
+        .ok_or_else(|| PyValueError::new_err(format!("no command `{command}`")))
 }
 
 /// The command line's arguments of `nhpid COMMAND SPEC` for the keyword arguments (the spec is
@@ -143,7 +171,11 @@ fn scalar(v: &Bound<'_, PyAny>) -> PyResult<String> {
 /// Parse the arguments with the command line's parser; its errors are `ValueError`s with its
 /// text (without the pointer to `--help`).
 pub fn parse(argv: Vec<String>) -> PyResult<Command> {
-    match Cli::try_parse_from(argv) {
+    let mut parser = parser();
+    let parsed = parser
+        .try_get_matches_from_mut(argv)
+        .and_then(|mut m| Cli::from_arg_matches_mut(&mut m).map_err(|e| e.format(&mut parser)));
+    match parsed {
         Ok(cli) => Ok(cli.command),
         Err(e) => {
             let text = e.render().to_string();
@@ -160,17 +192,17 @@ pub fn parse(argv: Vec<String>) -> PyResult<Command> {
 /// The defaults of a command's keyword flags.
 pub fn defaults(command: &str) -> PyResult<Vec<(String, Option<String>)>> {
     Ok(keyword_args(command)?
-        .into_iter()
+        .iter()
         .map(|(k, a)| {
             if matches!(a.get_action(), ArgAction::SetTrue) {
-                return (k, Some("false".to_string()));
+                return (k.clone(), Some("false".to_string()));
             }
             let d: Vec<String> = a
                 .get_default_values()
                 .iter()
                 .map(|v| v.to_string_lossy().into_owned())
                 .collect();
-            (k, (!d.is_empty()).then(|| d.join(",")))
+            (k.clone(), (!d.is_empty()).then(|| d.join(",")))
         })
         .collect())
 }

@@ -1,12 +1,12 @@
 //! `nhpid.Controller`: the sampled-data controller, the law the generated standalone controller
 //! runs (`controller_step`, then the anti-windup clamp), on the tape-backed system.
 
-use crate::convert::{array1, first_non_finite, vector};
+use crate::convert::{array1, first_non_finite, vector, zeros};
 use crate::errors::ControlError;
 use nhpid::interp::TapeSystem;
 use nhpid_model::{BlockInputs, BlockKind};
 use nhpid_runtime::{SampledSystem, System};
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::Mutex;
@@ -16,6 +16,9 @@ struct State {
     sys: TapeSystem,
     /// The integral state `z` (frame components, in D).
     z: Vec<f64>,
+    /// Where a sample writes the next `z` before it is accepted (kept to spare an allocation
+    /// per sample).
+    z_next: Vec<f64>,
     /// The controller's clock: the sum of the periods so far (a tracking spec's reference time).
     t: f64,
     /// Anti-windup: the largest metric norm of `z` (`None`: no limit).
@@ -54,6 +57,7 @@ impl Controller {
         Ok(Controller {
             state: Mutex::new(State {
                 z: vec![0.0; dim],
+                z_next: vec![0.0; dim],
                 t: 0.0,
                 z_limit,
                 sys,
@@ -68,8 +72,15 @@ impl Controller {
         self.state.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    /// One sample: `(γ, u)`, advancing `z` (unchanged on error).
-    pub fn step(&self, q: &[f64], v: &[f64], dt: f64) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    /// One sample: writes `γ` and `u`, advances `z` (unchanged on error).
+    pub fn step(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        dt: f64,
+        gamma: &mut [f64],
+        u: &mut [f64],
+    ) -> PyResult<()> {
         if first_non_finite(q).is_some() {
             return Err(invalid("q"));
         }
@@ -79,21 +90,17 @@ impl Controller {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(invalid("dt"));
         }
-        let mut s = self.lock();
-        let (mut gamma, mut u, mut z_next) = (
-            vec![0.0; self.dim],
-            vec![0.0; self.inputs],
-            vec![0.0; self.dim],
-        );
+        let mut guard = self.lock();
+        let s = &mut *guard;
         s.sys
-            .controller_step(s.t, q, v, &s.z, dt, &mut gamma, &mut u, &mut z_next)
+            .controller_step(s.t, q, v, &s.z, dt, gamma, u, &mut s.z_next)
             .map_err(|e| ControlError::new_err(e.to_string()))?;
         if let Some(limit) = s.z_limit {
-            clamp(&s.sys, q, &mut z_next, limit)?;
+            clamp(&s.sys, q, &mut s.z_next, limit)?;
         }
-        s.z = z_next;
+        std::mem::swap(&mut s.z, &mut s.z_next);
         s.t += dt;
-        Ok((gamma, u))
+        Ok(())
     }
 }
 
@@ -138,8 +145,16 @@ impl Controller {
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
         let q = vector("q", q, self.config_len)?;
         let v = vector("v", v, self.dim)?;
-        let (gamma, u) = self.step(&q, &v, dt)?;
-        Ok((array1(py, gamma), array1(py, u)))
+        // The results are written where Python receives them.
+        let (gamma, u) = (zeros(py, self.dim), zeros(py, self.inputs));
+        self.step(
+            &q,
+            &v,
+            dt,
+            gamma.readwrite().as_slice_mut()?,
+            u.readwrite().as_slice_mut()?,
+        )?;
+        Ok((gamma, u))
     }
 
     /// Benchmark hook: `count` updates at `(q, v, dt)` from Rust, without Python in the loop;
@@ -151,15 +166,18 @@ impl Controller {
         dt: f64,
         count: usize,
     ) -> PyResult<u128> {
-        let q = vector("q", q, self.config_len)?;
-        let v = vector("v", v, self.dim)?;
+        let q = vector("q", q, self.config_len)?.to_vec();
+        let v = vector("v", v, self.dim)?.to_vec();
         let saved = {
             let s = self.lock();
             (s.z.clone(), s.t)
         };
+        // As a Rust caller runs it: into buffers of its own.
+        let (mut gamma, mut u) = (vec![0.0; self.dim], vec![0.0; self.inputs]);
         let started = std::time::Instant::now();
         for _ in 0..count {
-            std::hint::black_box(self.step(std::hint::black_box(&q), &v, dt)?);
+            self.step(std::hint::black_box(&q), &v, dt, &mut gamma, &mut u)?;
+            std::hint::black_box((&gamma, &u));
         }
         let elapsed = started.elapsed().as_nanos();
         let mut s = self.lock();
@@ -177,7 +195,7 @@ impl Controller {
     /// The integral state ``z`` (a copy); assigning sets it (every entry finite).
     #[getter]
     fn get_z<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, self.lock().z.clone())
+        array1(py, &self.lock().z)
     }
 
     #[setter]
@@ -186,7 +204,7 @@ impl Controller {
         if first_non_finite(&z).is_some() {
             return Err(invalid("z"));
         }
-        self.lock().z = z;
+        self.lock().z = z.to_vec();
         Ok(())
     }
 

@@ -1,6 +1,7 @@
 //! The package's exceptions, and the facade's errors mapped onto them.
 
 use nhpid::cli::CliError;
+use nhpid::cli::simulate::RunError;
 use nhpid::load::{LoadError, SpecLocation};
 use pyo3::exceptions::{PyException, PyOSError, PyValueError};
 use pyo3::prelude::*;
@@ -73,6 +74,22 @@ pub fn load_error(py: Python<'_>, e: LoadError) -> PyErr {
 /// A command's usage or analysis error: `ValueError` with the command line's message.
 pub fn usage(e: CliError) -> PyErr {
     PyValueError::new_err(e.message.trim_end().to_string())
+}
+
+/// A run that did not happen, by the kind of its error: `ValueError` for arguments that do
+/// not describe a run of the system, `SimulationError` for a run that failed; both with the
+/// command line's message.
+pub fn run_error(e: RunError) -> PyErr {
+    match e {
+        RunError::Usage(e) => usage(e),
+        RunError::Failed(e) => simulation(e),
+    }
+}
+
+/// A run that failed (or left the constraint distribution): `SimulationError` with the command
+/// line's message.
+pub fn simulation(e: CliError) -> PyErr {
+    SimulationError::new_err(e.message.trim_end().to_string())
 }
 
 /// An evaluation of the closed loop that failed.

@@ -2,7 +2,7 @@
 
 use crate::args;
 use crate::controller::Controller;
-use crate::convert::{array1, finite_vector, from_json, to_py};
+use crate::convert::{Vector, array1, finite_vector, from_json, to_py, zeros};
 use crate::errors::{self, SimulationError};
 use crate::trajectory::Trajectory;
 use clap::ValueEnum;
@@ -12,7 +12,7 @@ use nhpid::interp::{TapeSystem, initial_state};
 use nhpid::load::{Loaded, model_from_source};
 use nhpid_model::{BlockInputs, BlockKind, ModelOptions};
 use nhpid_runtime::{SampledSystem, State, System as _};
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
@@ -116,9 +116,15 @@ pub fn load(
         apply_overrides(&mut sys, &mut x0, &overrides).map_err(PyValueError::new_err)?;
         check_run_values(&loaded, &sys).map_err(PyValueError::new_err)?;
     }
+    let dims = Dims {
+        config_len: sys.layout().config_len(),
+        dim: sys.layout().dim(),
+        inputs: sys.input_names().len(),
+    };
     Ok(System {
         loaded: Arc::new(loaded),
         sys: Mutex::new(sys),
+        dims,
         x0,
         overrides,
     })
@@ -133,9 +139,29 @@ pub fn load(
 pub struct System {
     loaded: Arc<Loaded>,
     sys: Mutex<TapeSystem>,
+    dims: Dims,
     x0: State,
     /// The `set` values, as `--set` arguments (a sweep's report records them).
     overrides: Vec<nhpid::cli::Override>,
+}
+
+/// The lengths of a system's vectors, to check arguments against.
+#[derive(Clone, Copy)]
+struct Dims {
+    /// `len(q_names)`.
+    config_len: usize,
+    /// `len(v_names)`.
+    dim: usize,
+    /// `len(input_names)`.
+    inputs: usize,
+}
+
+/// The arguments of an evaluation, checked against the system (lengths, finite entries);
+/// numpy arrays are read in place. An argument a method does not take is empty.
+struct Point<'py> {
+    q: Vector<'py>,
+    v: Vector<'py>,
+    z: Vector<'py>,
 }
 
 /// The names of a factor's configuration slots.
@@ -160,24 +186,32 @@ impl System {
         self.sys.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    fn dims(&self) -> (usize, usize, usize) {
-        let sys = self.sys();
-        let layout = sys.layout();
-        (layout.config_len(), layout.dim(), sys.input_names().len())
+    /// `q`, and `v` and `z` where the method takes them, as a [`Point`].
+    fn point<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        v: Option<&Bound<'py, PyAny>>,
+        z: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Point<'py>> {
+        let Dims {
+            config_len, dim, ..
+        } = self.dims;
+        let optional = |name, x: Option<&Bound<'py, PyAny>>| match x {
+            Some(x) => finite_vector(name, x, dim),
+            None => Ok(Vector::Converted(Vec::new())),
+        };
+        Ok(Point {
+            q: finite_vector("q", q, config_len)?,
+            v: optional("v", v)?,
+            z: optional("z", z)?,
+        })
     }
 
-    fn state(
-        &self,
-        q: &Bound<'_, PyAny>,
-        v: &Bound<'_, PyAny>,
-        z: &Bound<'_, PyAny>,
-    ) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>)> {
-        let (nq, n, _) = self.dims();
-        Ok((
-            finite_vector("q", q, nq)?,
-            finite_vector("v", v, n)?,
-            finite_vector("z", z, n)?,
-        ))
+    /// One block of the model at `inputs` (a failed evaluation is a `SimulationError`).
+    fn block(&self, kind: BlockKind, inputs: BlockInputs<'_>) -> PyResult<Vec<f64>> {
+        self.sys()
+            .eval_block(kind, inputs)
+            .map_err(errors::evaluation)
     }
 
     fn command(&self, name: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Command> {
@@ -308,14 +342,7 @@ impl System {
     /// The initial state ``(q, v, z)`` of the spec (``set`` applied; ``z = 0``).
     fn initial_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let x = &self.x0;
-        PyTuple::new(
-            py,
-            [
-                array1(py, x.q.clone()),
-                array1(py, x.v.clone()),
-                array1(py, x.z.clone()),
-            ],
-        )
+        PyTuple::new(py, [array1(py, &x.q), array1(py, &x.v), array1(py, &x.z)])
     }
 
     /// The closed loop's right-hand side at time ``t``: ``(v_dot, z_dot)``, the frame
@@ -331,13 +358,19 @@ impl System {
         z: &Bound<'py, PyAny>,
         t: f64,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
-        let (q, v, z) = self.state(q, v, z)?;
-        let n = v.len();
-        let (mut v_dot, mut z_dot) = (vec![0.0; n], vec![0.0; n]);
+        let p = self.point(q, Some(v), Some(z))?;
+        let (v_dot, z_dot) = (zeros(py, self.dims.dim), zeros(py, self.dims.dim));
         self.sys()
-            .rhs_at(t, &q, &v, &z, &mut v_dot, &mut z_dot)
+            .rhs_at(
+                t,
+                &p.q,
+                &p.v,
+                &p.z,
+                v_dot.readwrite().as_slice_mut()?,
+                z_dot.readwrite().as_slice_mut()?,
+            )
             .map_err(errors::evaluation)?;
-        Ok((array1(py, v_dot), array1(py, z_dot)))
+        Ok((v_dot, z_dot))
     }
 
     /// The configuration's rate ``q_dot = Σ_a v_a X_a(q)`` in the slots of ``q`` (``v`` itself
@@ -348,18 +381,20 @@ impl System {
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (nq, n, _) = self.dims();
-        let q = finite_vector("q", q, nq)?;
-        let v = finite_vector("v", v, n)?;
-        let mut q_dot = vec![0.0; nq];
-        let sys = self.sys();
-        for (c, f, fac) in sys.layout().offsets() {
-            let (cl, fd) = (fac.kind.config_len(), fac.kind.frame_dim());
-            fac.kind
-                .ops()
-                .config_rate(&q[c..c + cl], &v[f..f + fd], &mut q_dot[c..c + cl]);
+        let p = self.point(q, Some(v), None)?;
+        let q_dot = zeros(py, self.dims.config_len);
+        {
+            let mut w = q_dot.readwrite();
+            let out = w.as_slice_mut()?;
+            let sys = self.sys();
+            for (c, f, fac) in sys.layout().offsets() {
+                let (cl, fd) = (fac.kind.config_len(), fac.kind.frame_dim());
+                fac.kind
+                    .ops()
+                    .config_rate(&p.q[c..c + cl], &p.v[f..f + fd], &mut out[c..c + cl]);
+            }
         }
-        Ok(array1(py, q_dot))
+        Ok(q_dot)
     }
 
     /// The plant's frame acceleration under actuator commands ``u`` (one per ``input_names``;
@@ -372,39 +407,33 @@ impl System {
         v: &Bound<'py, PyAny>,
         u: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (nq, n, k) = self.dims();
-        let q = finite_vector("q", q, nq)?;
-        let v = finite_vector("v", v, n)?;
-        let (gamma, u) = if k == 0 {
-            (finite_vector("u", u, n)?, Vec::new())
+        let p = self.point(q, Some(v), None)?;
+        let Dims { dim, inputs, .. } = self.dims;
+        let (gamma, u) = if inputs == 0 {
+            (finite_vector("u", u, dim)?, Vector::Converted(Vec::new()))
         } else {
-            (vec![0.0; n], finite_vector("u", u, k)?)
+            (
+                Vector::Converted(vec![0.0; dim]),
+                finite_vector("u", u, inputs)?,
+            )
         };
-        let mut v_dot = vec![0.0; n];
+        let v_dot = zeros(py, dim);
         self.sys()
-            .plant(&q, &v, &gamma, &u, &mut v_dot)
+            .plant(&p.q, &p.v, &gamma, &u, v_dot.readwrite().as_slice_mut()?)
             .map_err(errors::evaluation)?;
-        Ok(array1(py, v_dot))
+        Ok(v_dot)
     }
 
     /// The Morse function ``V(q)`` (at time ``t`` for a tracking spec).
     #[pyo3(signature = (q, t=0.0))]
     fn morse(&self, q: &Bound<'_, PyAny>, t: f64) -> PyResult<f64> {
-        let (nq, _, _) = self.dims();
-        let q = finite_vector("q", q, nq)?;
-        let time = [t];
-        let out = self
-            .sys()
-            .eval_block(
-                BlockKind::Morse,
-                BlockInputs {
-                    config: &q,
-                    time: &time,
-                    ..Default::default()
-                },
-            )
-            .map_err(errors::evaluation)?;
-        finite(out[0], "V")
+        let p = self.point(q, None, None)?;
+        let inputs = BlockInputs {
+            config: &p.q,
+            time: &[t],
+            ..Default::default()
+        };
+        finite(self.block(BlockKind::Morse, inputs)?[0], "V")
     }
 
     /// The PID control covector ``γ(q, v, z)`` (eq. PID; frame components, ``v_names`` order),
@@ -418,25 +447,19 @@ impl System {
         z: &Bound<'py, PyAny>,
         t: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, v, z) = self.state(q, v, z)?;
-        let time = [t];
-        let out = self
-            .sys()
-            .eval_block(
-                BlockKind::Pid,
-                BlockInputs {
-                    config: &q,
-                    velocity: &v,
-                    integral: &z,
-                    time: &time,
-                    ..Default::default()
-                },
-            )
-            .map_err(errors::evaluation)?;
+        let p = self.point(q, Some(v), Some(z))?;
+        let inputs = BlockInputs {
+            config: &p.q,
+            velocity: &p.v,
+            integral: &p.z,
+            time: &[t],
+            ..Default::default()
+        };
+        let out = self.block(BlockKind::Pid, inputs)?;
         for x in &out {
             finite(*x, "γ")?;
         }
-        Ok(array1(py, out))
+        Ok(array1(py, &out))
     }
 
     /// The actuator commands ``u`` that apply the control (one per ``input_names``; empty
@@ -450,12 +473,12 @@ impl System {
         z: &Bound<'py, PyAny>,
         t: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, v, z) = self.state(q, v, z)?;
+        let p = self.point(q, Some(v), Some(z))?;
         let u = self
             .sys()
-            .actuator_commands_at(t, &q, &v, &z)
+            .actuator_commands_at(t, &p.q, &p.v, &p.z)
             .map_err(errors::evaluation)?;
-        Ok(array1(py, u))
+        Ok(array1(py, &u))
     }
 
     /// Simulate the closed loop from the initial state, as ``nhpid simulate`` does; returns a
@@ -485,15 +508,8 @@ impl System {
         let (sys, x0, loaded) = (self.sys().clone(), self.x0.clone(), self.loaded.clone());
         let run = py
             .detach(move || nhpid::cli::simulate::closed_loop(&a, &loaded.model, sys, x0, None))
-            .map_err(|e| {
-                if e.message.contains("failed") || e.message.contains("cannot project") {
-                    SimulationError::new_err(e.message.trim_end().to_string())
-                } else {
-                    errors::usage(e)
-                }
-            })?;
-        run.check()
-            .map_err(|e| SimulationError::new_err(e.message))?;
+            .map_err(errors::run_error)?;
+        run.check().map_err(errors::simulation)?;
         let tracking = run.traj.last().reference.is_some();
         let rest = if tracking {
             None

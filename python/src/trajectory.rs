@@ -95,8 +95,11 @@ impl Trajectory {
     ) -> PyResult<Trajectory> {
         let s = &traj.samples;
         let nt = s.len();
-        let series =
-            |f: &dyn Fn(&Sample) -> f64| array1(py, s.iter().map(f).collect()).into_any().unbind();
+        let series = |f: &dyn Fn(&Sample) -> f64| {
+            array1(py, &s.iter().map(f).collect::<Vec<_>>())
+                .into_any()
+                .unbind()
+        };
         let rows = |f: &dyn Fn(&Sample) -> &[f64], cols: usize| {
             let flat: Vec<f64> = s.iter().flat_map(|x| f(x).iter().copied()).collect();
             array2(py, nt, cols, flat).into_any().unbind()

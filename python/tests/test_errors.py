@@ -124,3 +124,33 @@ def test_inputs_that_are_not_finite_raise():
     # A configuration far outside the model's domain gives an error, not a NaN.
     with pytest.raises(nhpid.SimulationError):
         s.control([0, 0, 1e308], [1e308, 1e308, 0], [0, 0, 0])
+
+
+def test_simulate_raises_value_error_for_arguments_that_do_not_describe_a_run():
+    s = nhpid.load(spec("unicycle.nhpid"))
+    cases = [
+        # A name that says "failed" is still a bad argument (the kind decides, not the text).
+        ({"disturbance": {"failed": 1.0}}, "unknown frame velocity `failed`"),
+        ({"lyapunov": (1, 2, 3)}, "takes four numbers"),
+        ({"open_loop": True, "sample_rate": 100}, "cannot be combined with --sample-rate"),
+        ({"inputs": {"tau": 1.0}}, "add --open-loop"),
+    ]
+    for kwargs, text in cases:
+        with pytest.raises(ValueError, match=re.escape(text)) as info:
+            s.simulate(**kwargs)
+        assert not isinstance(info.value, nhpid.SimulationError)
+
+
+def test_simulate_raises_simulation_error_for_a_run_that_failed(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    # The integration meets a value that is not finite: the command's "simulation failed".
+    s = nhpid.load("specs/unicycle.nhpid", set={"x": 1e200})
+    with pytest.raises(nhpid.SimulationError, match="the simulation failed") as info:
+        s.simulate(t_end=1)
+    done = run_cli("simulate", "specs/unicycle.nhpid", "--set", "x=1e200", "--t-end", "1",
+                   check=False)
+    assert done.returncode == 1
+    assert str(info.value) == done.stderr.strip()
+    # The run went through but left the constraint distribution (a step far too long).
+    with pytest.raises(nhpid.SimulationError, match="left the constraint distribution"):
+        nhpid.load(spec("unicycle.nhpid")).simulate(method="rk4", dt=0.9, t_end=5)

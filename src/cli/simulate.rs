@@ -238,6 +238,26 @@ impl Run {
     }
 }
 
+/// Why [`closed_loop`] did not run, by kind: the arguments do not describe a run of this
+/// system, or they do and the run failed. The command prints either as its message; the Python
+/// package raises `ValueError` for the one and `SimulationError` for the other.
+#[derive(Debug)]
+pub enum RunError {
+    /// A flag's value does not fit the system or the other flags (`--disturbance` of an unknown
+    /// velocity, `--lyapunov` with three numbers, `--open-loop` with `--sample-rate`, …).
+    Usage(CliError),
+    /// The integration failed, or `--project-initial` could not project `v₀` onto D.
+    Failed(CliError),
+}
+
+impl From<RunError> for CliError {
+    fn from(e: RunError) -> Self {
+        match e {
+            RunError::Usage(e) | RunError::Failed(e) => e,
+        }
+    }
+}
+
 /// The run of `simulate` from a system with its `--set` overrides applied and its initial
 /// state: `--disturbance`, `--project-initial`, `--no-integral`, the mode (continuous, sampled,
 /// open loop), the integrator options and the integration (`args.spec`, `args.set`,
@@ -248,18 +268,20 @@ pub fn closed_loop(
     mut sys: TapeSystem,
     mut x0: nhpid_runtime::State,
     progress: Option<&dyn Fn(f64)>,
-) -> Result<Run, CliError> {
-    apply_disturbances(&mut sys, &args.disturbance).map_err(usage)?;
+) -> Result<Run, RunError> {
+    apply_disturbances(&mut sys, &args.disturbance).map_err(|e| RunError::Usage(usage(e)))?;
     if args.project_initial {
-        project_initial(&sys, &mut x0)?;
+        project_initial(&sys, &mut x0).map_err(RunError::Failed)?;
     }
     if args.no_integral {
         sys.set_param("ki", 0.0)
-            .map_err(|e| CliError::new(e.to_string()))?;
+            .map_err(|e| RunError::Usage(CliError::new(e.to_string())))?;
     }
-    let mode = mode(args, model, &sys).map_err(|e| CliError {
-        code: 2,
-        ..usage(e)
+    let mode = mode(args, model, &sys).map_err(|e| {
+        RunError::Usage(CliError {
+            code: 2,
+            ..usage(e)
+        })
     })?;
     if matches!(mode, Mode::OpenLoop { .. }) {
         x0.z.iter_mut().for_each(|z| *z = 0.0);
@@ -288,15 +310,16 @@ pub fn closed_loop(
                 "--lyapunov takes four numbers ALPHA,BETA,GAMMA,SIGMA, got {}",
                 args.lyapunov.len()
             );
-            return Err(CliError { message, code: 2 });
+            return Err(RunError::Usage(CliError { message, code: 2 }));
         }
     }
     if let Some(p) = progress {
         opts = opts.with_progress(p);
     }
     let started = std::time::Instant::now();
-    let failed =
-        |e: nhpid_runtime::SimError| CliError::new(format!("error: the simulation failed: {e}"));
+    let failed = |e: nhpid_runtime::SimError| {
+        RunError::Failed(CliError::new(format!("error: the simulation failed: {e}")))
+    };
     let mut sampled = None;
     let traj = match &mode {
         Mode::Continuous => nhpid_runtime::simulate(&sys, &x0, &opts).map_err(failed)?,
