@@ -7,7 +7,9 @@
    `valgrind --tool=callgrind` for two call counts, the difference over the extra calls.
 2. The unicycle's 30 s run: `nhpid.load` + `s.simulate()` against the `nhpid simulate` process,
    and `s.simulate()` alone against the integration time the command reports, medians of
-   interleaved rounds.
+   interleaved rounds. With `--callgrind`, also instructions: one `s.simulate()` (the
+   difference of two calls and one) against the command's `closed_loop` (the part its reported
+   time covers, counted with callgrind's `--toggle-collect`).
 
     python python/bench/bench_python.py [--rounds 15] [--cli target/release/nhpid]
         [--callgrind] [--markdown docs/perf/python.md]
@@ -69,24 +71,41 @@ def simulate_rounds(rounds, cli):
     return [statistics.median(x) * 1e3 for x in (py_total, py_sim, cli_total, cli_integration)]
 
 
-def callgrind_per_call():
-    """Instructions per ctl.update from Python and per update from Rust (valgrind)."""
+def callgrind(*command, toggle=None):
+    """The instructions `command` runs under valgrind's callgrind (those inside functions
+    matching `toggle` only, when given)."""
+    with tempfile.TemporaryDirectory() as d:
+        out = pathlib.Path(d) / "cg.out"
+        extra = [f"--toggle-collect={toggle}"] if toggle else []
+        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", *extra,
+                        *command], capture_output=True, check=True,
+                       env={**os.environ, "CI": "1"})
+        text = out.read_text(errors="replace")
+        return int(re.search(r"^(?:summary|totals): (\d+)", text, re.M).group(1))
 
-    def instructions(mode, count):
-        with tempfile.TemporaryDirectory() as d:
-            out = pathlib.Path(d) / "cg.out"
-            subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
-                            sys.executable, __file__, "--count", mode, str(count)],
-                           capture_output=True, check=True)
-            text = out.read_text(errors="replace")
-            return int(re.search(r"^summary: (\d+)", text, re.M).group(1))
 
-    return {mode: (instructions(mode, 2 * CALLS) - instructions(mode, CALLS)) / CALLS
-            for mode in ("python", "rust")}
+def callgrind_per_call(mode, count):
+    """Instructions per call of `mode` (this script's `--count` modes): the difference of
+    `2 count` and `count` calls over `count`, so start-up and first-call costs cancel."""
+    def run(n):
+        return callgrind(sys.executable, __file__, "--count", mode, str(n))
+
+    return (run(2 * count) - run(count)) / count
+
+
+def callgrind_cli_integration(cli):
+    """Instructions of the command's integration (`closed_loop`, what its reported time
+    covers)."""
+    return callgrind(cli, "simulate", UNICYCLE, "--t-end", "30",
+                     toggle="nhpid::cli::simulate::closed_loop*")
 
 
 def count_mode(mode, count):
     s = nhpid.load(UNICYCLE)
+    if mode == "simulate":
+        for _ in range(count):
+            s.simulate(t_end=30)
+        return
     ctl = s.controller()
     q, v = np.array([0.3, -0.2, 0.5]), np.array([0.1, 0.2, -0.3])
     if mode == "rust":
@@ -114,7 +133,7 @@ def main():
         f"{py:.0f} | {rust:.0f} | {py - rust:.0f} |",
     ]
     if args.callgrind:
-        ir = callgrind_per_call()
+        ir = {mode: callgrind_per_call(mode, CALLS) for mode in ("python", "rust")}
         lines.append(f"| `ctl.update`, instructions per call (callgrind) | {ir['python']:.0f} | "
                      f"{ir['rust']:.0f} | {ir['python'] - ir['rust']:.0f} |")
     print("\n".join(lines), flush=True)
@@ -129,8 +148,13 @@ def main():
         f"| `s.simulate()` vs the integration time the command reports | {sim:.1f} | "
         f"{cli_integration:.1f} | {sim / cli_integration:.2f} |",
     ]
+    if args.callgrind:
+        py_ir, cli_ir = callgrind_per_call("simulate", 1), callgrind_cli_integration(args.cli)
+        lines.append(f"| `s.simulate()` vs the command's integration (`closed_loop`), million "
+                     f"instructions (callgrind) | {py_ir / 1e6:.2f} | {cli_ir / 1e6:.2f} | "
+                     f"{py_ir / cli_ir:.2f} |")
     table = "\n".join(lines)
-    print("\n".join(lines[len(lines) - 4:]))
+    print("\n".join(lines[len(lines) - (5 if args.callgrind else 4):]))
     if args.markdown:
         machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
         doc = (
@@ -139,11 +163,16 @@ def main():
             f"{' --callgrind' if args.callgrind else ''} --markdown {args.markdown}` "
             f"on {datetime.date.today()} ({machine}); do not edit by hand.\n\n"
             f"{table}\n\n"
-            "Method: the Rust column of `ctl.update` is the same update (`controller_step` and "
-            "the anti-windup clamp) run in a loop from Rust inside the extension; the Python "
-            "column adds the call from Python, argument conversion and the two numpy results. "
-            "`s.simulate()` also computes where the run comes to rest and builds the arrays; the "
-            "command prints its report instead.\n"
+            "Method: the extension and the command are release builds "
+            "(`pip install ./python`, `cargo build --release`). The Rust column of `ctl.update` "
+            "is the same update (`controller_step` and the anti-windup clamp) run in a loop from "
+            "Rust inside the extension, into buffers of its own; the Python column adds the call "
+            "from Python, reading `q` and `v` in place and the two numpy results written where "
+            "Python receives them. `s.simulate()` also parses its keywords with the command "
+            "line's parser (built once a process), computes where the run comes to rest and "
+            "builds the arrays; the command prints its report instead. Instructions per call "
+            "are differences of two callgrind runs (`2n` and `n` calls), so start-up and "
+            "first-call costs cancel.\n"
         )
         pathlib.Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
         pathlib.Path(args.markdown).write_text(doc)
