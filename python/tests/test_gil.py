@@ -29,5 +29,7 @@ def ticks_during(work):
 def test_sweep_and_simulate_release_the_gil():
     s = nhpid.load(spec("unicycle.nhpid"))
     # With the GIL held for the whole call, no iteration could fall inside it.
-    assert ticks_during(lambda: s.sweep(16, t_end=20, threads=1)) > 100
-    assert ticks_during(lambda: s.simulate(t_end=30, rtol=1e-12)) > 100
+    # Calls of a few hundred milliseconds even with the JIT's speed, so that a loaded machine
+    # still schedules the loop while they run.
+    assert ticks_during(lambda: s.sweep(256, t_end=50, threads=1)) > 100
+    assert ticks_during(lambda: s.simulate(t_end=3000, rtol=1e-13)) > 100
