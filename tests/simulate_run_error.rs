@@ -12,7 +12,8 @@ use nhpid::load::model_from_path;
 /// `closed_loop` of `nhpid simulate specs/unicycle.nhpid FLAGS…`.
 fn run(flags: &[&str]) -> Result<(), RunError> {
     let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/unicycle.nhpid");
-    let argv = ["nhpid", "simulate", spec].iter().chain(flags);
+    let head = ["nhpid", "simulate", spec];
+    let argv = head.iter().chain(flags);
     let Command::Simulate(args) = Cli::try_parse_from(argv).expect("flags parse").command else {
         unreachable!("argv names the simulate command")
     };
