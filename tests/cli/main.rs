@@ -15,3 +15,4 @@ mod hostile;
 mod method_values;
 mod sampled_runs;
 mod simulate;
+mod simulate_run_error;
