@@ -202,7 +202,7 @@ impl<'e, 'a, 'b> BlockLowering<'e, 'a, 'b> {
                     if a.len() != dim * dim {
                         return None;
                     }
-                    let lu = self.factor(a, *dim, view.pivot_tolerance, *what)?;
+                    let lu = self.factor(a, *dim, view.pivot_tolerance, what)?;
                     put(&mut lus, *id, lu);
                 }
                 StepView::Solve { id, rhs, first } => {

@@ -170,7 +170,7 @@ impl Evaluator {
                         id: *id,
                         dim: *dim,
                         entries,
-                        what: *what,
+                        what,
                     },
                     Op::Solve { id, rhs, first } => StepView::Solve {
                         id: *id,
