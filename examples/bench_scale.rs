@@ -58,7 +58,8 @@ fn args() -> Result<Args, String> {
         }
     }
     if a.bins.is_empty() {
-        a.bins.push(("current".into(), PathBuf::from("target/release/nhpid")));
+        a.bins
+            .push(("current".into(), PathBuf::from("target/release/nhpid")));
     }
     Ok(a)
 }
@@ -89,7 +90,11 @@ fn timed(bin: &Path, args: &[&str]) -> Result<(f64, f64, String), String> {
     let kb: f64 = field("Maximum resident set size (kbytes):")?
         .parse()
         .map_err(|_| "peak RSS".to_string())?;
-    Ok((secs, kb / 1024.0, String::from_utf8_lossy(&out.stdout).into()))
+    Ok((
+        secs,
+        kb / 1024.0,
+        String::from_utf8_lossy(&out.stdout).into(),
+    ))
 }
 
 /// Milliseconds per rhs evaluation from `simulate`'s summary line

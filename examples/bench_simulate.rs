@@ -27,10 +27,10 @@ mod bench_support;
 
 use bench_support::{Report, callgrind_instructions, callgrind_instructions_of, median};
 use nhpid::interp::{Backend, HOT_AFTER, JitOptions, TapeSystem, initial_state};
-use nhpid_jit::Settings;
-use nhpid_model::{BlockKind, Evaluator};
 use nhpid::runtime::reference::{HandSphere, HandUnicycle};
 use nhpid::runtime::{Method, SimOptions, State, System, simulate};
+use nhpid_jit::Settings;
+use nhpid_model::{BlockKind, Evaluator};
 use std::time::Instant;
 
 /// The benchmarked systems: name, spec, integrator of the steps/s column.
@@ -446,9 +446,10 @@ fn startup(report: &mut Report) {
             .map(|s| s.to_string())
             .collect();
         args.extend(extra.iter().map(|s| s.to_string()));
-        fmt_opt(callgrind_instructions_of(&exe, &args).map(|x| x as f64), |x| {
-            format!("{x:.3e} instructions")
-        })
+        fmt_opt(
+            callgrind_instructions_of(&exe, &args).map(|x| x as f64),
+            |x| format!("{x:.3e} instructions"),
+        )
     };
     report.line(&format!(
         "CLI start-up, `nhpid simulate specs/unicycle.nhpid --t-end 1` (median of 9 interleaved runs; callgrind): \

@@ -112,7 +112,10 @@ impl KernelCompiler for BlockCompiler {
 
 /// Installs the JIT on `eval` (blocks compile when hot); on a host Cranelift does not support,
 /// leaves the interpreter in place and says so.
-pub(super) fn install(eval: &mut Evaluator, options: JitOptions) -> Result<(), nhpid_jit::JitError> {
+pub(super) fn install(
+    eval: &mut Evaluator,
+    options: JitOptions,
+) -> Result<(), nhpid_jit::JitError> {
     let compiler = nhpid_jit::Compiler::new(options.settings)?;
     eval.set_compiler(Arc::new(BlockCompiler(compiler)), options.hot_after);
     Ok(())

@@ -66,7 +66,9 @@ fn a_block_not_called_is_not_compiled() {
         );
         s.observe(&x.q, &x.v, &x.z).expect("observe");
         assert!(
-            s.evaluator().compiled_blocks().contains(&BlockKind::Observe),
+            s.evaluator()
+                .compiled_blocks()
+                .contains(&BlockKind::Observe),
             "{spec}"
         );
     }
@@ -136,7 +138,12 @@ fn threads_sharing_an_evaluator_compile_each_block_once() {
     });
     eval.set_compiler(counting.clone(), 5);
     let eval = Arc::new(eval);
-    let params: Vec<f64> = m.system().params.iter().map(|p| p.default.to_f64()).collect();
+    let params: Vec<f64> = m
+        .system()
+        .params
+        .iter()
+        .map(|p| p.default.to_f64())
+        .collect();
     let gains = [1.0, 2.0, 0.5];
     let n = x.v.len();
     let disturbance = vec![0.0; n];
@@ -171,8 +178,13 @@ fn threads_sharing_an_evaluator_compile_each_block_once() {
     };
     let len = eval.output_len(BlockKind::Morse).unwrap();
     let (mut native, mut interpreted) = (vec![0.0; len], vec![0.0; len]);
-    eval.eval(BlockKind::Morse, &inputs, &mut eval.workspace(), &mut native)
-        .unwrap();
+    eval.eval(
+        BlockKind::Morse,
+        &inputs,
+        &mut eval.workspace(),
+        &mut native,
+    )
+    .unwrap();
     interpreter
         .eval(
             BlockKind::Morse,
@@ -201,5 +213,9 @@ fn threads_sharing_an_evaluator_compile_each_block_once() {
             .unwrap();
     }
     assert!(refused.compiled_blocks().is_empty());
-    assert_eq!(refusing.0.load(Ordering::SeqCst), 1, "retried a refused block");
+    assert_eq!(
+        refusing.0.load(Ordering::SeqCst),
+        1,
+        "retried a refused block"
+    );
 }

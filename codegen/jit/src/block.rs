@@ -76,7 +76,12 @@ struct Frame {
 }
 
 impl Frame {
-    fn input(&mut self, top: &mut TopInputs, b: &mut FunctionBuilder, slot: usize) -> Option<Value> {
+    fn input(
+        &mut self,
+        top: &mut TopInputs,
+        b: &mut FunctionBuilder,
+        slot: usize,
+    ) -> Option<Value> {
         if let Some(v) = *self.slots.get(slot)? {
             return Some(v);
         }
@@ -337,11 +342,7 @@ impl<'e, 'a, 'b> BlockLowering<'e, 'a, 'b> {
                 }
             }
         }
-        Some(Lu {
-            dim: k,
-            a,
-            pivots,
-        })
+        Some(Lu { dim: k, a, pivots })
     }
 
     /// The interpreter's `lu_solve`: the factorisation's row swaps applied to `b` in order (the

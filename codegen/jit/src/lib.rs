@@ -37,8 +37,8 @@ mod libcalls;
 mod lower;
 
 use cranelift_codegen::ir::{AbiParam, InstBuilder, types};
-use cranelift_frontend::FunctionBuilder;
 use cranelift_codegen::settings::{self, Configurable};
+use cranelift_frontend::FunctionBuilder;
 use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::{FuncId, Module};
 use nhpid_model::BlockView;
@@ -370,7 +370,9 @@ impl TapeJit {
         };
         if lowered.is_none() {
             self.module.clear_context(&mut self.ctx);
-            return Err(JitError("a tape reads a register it never writes".to_string()));
+            return Err(JitError(
+                "a tape reads a register it never writes".to_string(),
+            ));
         }
         let defined = self.module.define_function(id, &mut self.ctx);
         self.module.clear_context(&mut self.ctx);

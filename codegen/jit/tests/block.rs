@@ -126,7 +126,10 @@ fn check(compiler: &Compiler, blocks: &[SolveBlock], m: &[f64], b: &[f64]) {
     match expected(k, m, b) {
         Some(want) => {
             assert_eq!(result, Ok(()), "M = {m:?}");
-            assert!(same(&got, &want), "M = {m:?}, b = {b:?}: jit {got:?} vs {want:?}");
+            assert!(
+                same(&got, &want),
+                "M = {m:?}, b = {b:?}: jit {got:?} vs {want:?}"
+            );
         }
         None => {
             assert_eq!(result, Err("test"), "M = {m:?}: singular expected");
@@ -194,7 +197,12 @@ fn singular_and_non_finite_matrices_give_the_interpreters_outcome() {
         check(&compiler, &blocks, m, &b3);
     }
     for rhs in [[f64::NAN, 0.0, 1.0], [f64::INFINITY, -0.0, 0.0]] {
-        check(&compiler, &blocks, &[2.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 4.0], &rhs);
+        check(
+            &compiler,
+            &blocks,
+            &[2.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 4.0],
+            &rhs,
+        );
     }
     check(&compiler, &blocks, &[0.0], &[1.0]);
     check(&compiler, &blocks, &[-0.0], &[1.0]);

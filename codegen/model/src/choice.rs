@@ -188,8 +188,7 @@ fn costed_rhs(
     }
     // Factored here (`factor_common` is idempotent, so the final pass over the blocks leaves
     // it as costed): the emitted right-hand side is the one costed.
-    let rhs =
-        factored(&mut base.ctx, rhs, !options.keep_flat_sums).without_dead_values(&base.ctx);
+    let rhs = factored(&mut base.ctx, rhs, !options.keep_flat_sums).without_dead_values(&base.ctx);
     let program = block_program(&base.ctx, &base.syms, &rhs);
     let (program_flops, solve_flops) = block_cost(program.as_ref().ok(), &rhs);
     let estimate = weighed(program.as_ref().ok(), &rhs, cost);

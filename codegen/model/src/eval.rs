@@ -12,8 +12,8 @@ use nhpid_sym::HashMap;
 use nhpid_sym::{Ctx, Id, Program, SymError, Tape};
 
 mod kernel;
-pub use kernel::{BlockKernel, BlockView, KernelCompiler, StepView};
 use kernel::Native;
+pub use kernel::{BlockKernel, BlockView, KernelCompiler, StepView};
 
 /// Numeric inputs of a block; groups a block does not read may be empty.
 #[derive(Clone, Copy, Debug, Default)]
@@ -606,11 +606,7 @@ impl Evaluator {
         };
         for op in &b.ops {
             match op {
-                Op::Tape {
-                    tape,
-                    reads,
-                    first,
-                } => {
+                Op::Tape { tape, reads, first } => {
                     let n = tape.output_len();
                     let args = &mut args[..reads.len()];
                     for (a, &s) in args.iter_mut().zip(reads) {

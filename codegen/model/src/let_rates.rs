@@ -146,14 +146,17 @@ impl LetRates {
             forms.push(form);
         }
         let visits = b.visits;
-        Ok((Some(LetRates {
-            n,
-            coords: syms.factors.iter().map(|f| f.scalar()).collect(),
-            names: sys.frame_names().into_iter().map(str::to_string).collect(),
-            rates,
-            hessian,
-            constraints: forms,
-        }), visits))
+        Ok((
+            Some(LetRates {
+                n,
+                coords: syms.factors.iter().map(|f| f.scalar()).collect(),
+                names: sys.frame_names().into_iter().map(str::to_string).collect(),
+                rates,
+                hessian,
+                constraints: forms,
+            }),
+            visits,
+        ))
     }
 
     /// The frame velocities `rate` reads, directly or through earlier rates (`deps[l][b]`).
@@ -320,7 +323,11 @@ mod tests {
     fn chain(n: usize) -> String {
         let mut lets = String::from("    let w0 = dot(x);\n    let w1 = dot(y);\n");
         for i in 2..n {
-            lets.push_str(&format!("    let w{i} = (w{} + w{}) * 0.5;\n", i - 1, i - 2));
+            lets.push_str(&format!(
+                "    let w{i} = (w{} + w{}) * 0.5;\n",
+                i - 1,
+                i - 2
+            ));
         }
         format!(
             "system Chain {{\n    space x: R, y: R, theta: S1;\n    param m = 1;\n{lets}    kinetic 0.5 * m * (dx^2 + dy^2) + 0.5 * dtheta^2 + 0.001 * w{}^2;\n    constraint sin(theta) * dx - cos(theta) * dy;\n    morse 0.5 * (x^2 + y^2) + (1 - cos(theta));\n    gains kp = 20, kd = 2, ki = 0.5;\n    initial x = 1, y = -0.1, theta = 0.6;\n}}\n",
@@ -346,6 +353,9 @@ mod tests {
     fn shared_lets_with_rates_are_lowered_once_each() {
         let (short, long) = (visits(20), visits(40));
         assert!(long < 20 * 40, "{long} visits for 40 lets");
-        assert!(long <= 2 * short + 20, "{short} visits for 20 lets, {long} for 40");
+        assert!(
+            long <= 2 * short + 20,
+            "{short} visits for 20 lets, {long} for 40"
+        );
     }
 }

@@ -249,11 +249,8 @@ pub(crate) trait Prepared: std::fmt::Debug {
 
     /// The KKT solver one block's plan uses on this route (`shared`: the model's
     /// `projection_factor` block, for the routes that share a factorisation).
-    fn solver<'a>(
-        &'a self,
-        geometry: &'a Geometry,
-        shared: Option<&'a SharedFactor>,
-    ) -> Solver<'a>;
+    fn solver<'a>(&'a self, geometry: &'a Geometry, shared: Option<&'a SharedFactor>)
+    -> Solver<'a>;
 
     /// The system every block's primal solves share, factorised once in the model's
     /// `projection_factor` block (`None`: nothing to share).

@@ -101,8 +101,18 @@ fn auto_chooses_as_when_every_candidate_was_built() {
         assert_eq!(m.route().name(), route, "{spec}: {:?}", m.route_costs());
     }
     let ntrailer = [
-        "nullspace", "nullspace", "recursive", "recursive", "recursive", "recursive", "recursive",
-        "recursive", "recursive", "recursive", "recursive", "recursive",
+        "nullspace",
+        "nullspace",
+        "recursive",
+        "recursive",
+        "recursive",
+        "recursive",
+        "recursive",
+        "recursive",
+        "recursive",
+        "recursive",
+        "recursive",
+        "recursive",
     ];
     for (n, route) in (1..=12).zip(ntrailer) {
         let m = model(&load_src(&nhpid_spec::ntrailer::spec(n)), None);

@@ -1,7 +1,7 @@
 //! The closed route: closed symbolic forms of `G⁻¹` and `S⁻¹ = (A G⁻¹ Aᵀ)⁻¹`, so
 //! `μ = S⁻¹(A G⁻¹ g − h)`, `u = G⁻¹(g − Aᵀμ)` (a diagonal metric, at most three constraints).
 
-use super::{Prep, Prepared, RouteDef, RouteKind, Solve, Solver, SharedFactor, Unavailable};
+use super::{Prep, Prepared, RouteDef, RouteKind, SharedFactor, Solve, Solver, Unavailable};
 use crate::blocks::Geometry;
 use crate::factorisation::distribute;
 use crate::matrix::Mat;
@@ -35,18 +35,20 @@ impl RouteDef for Closed {
         } else {
             None
         };
-        forms.map(|f| Box::new(f) as Box<dyn Prepared>).ok_or_else(|| {
-            let span = prep.system.metric.span();
-            let message = crate::ModelError::ClosedFormUnavailable { span }.to_string();
-            let mut d = nhpid_spec::Diagnostic::error(self.unavailable_code(), &message, span);
-            if !prep.geometry.metric_invertible {
-                d = d.with_note("the metric is degenerate: the closed form needs G⁻¹");
-            }
-            Unavailable {
-                diagnostic: d,
-                has_help: false,
-            }
-        })
+        forms
+            .map(|f| Box::new(f) as Box<dyn Prepared>)
+            .ok_or_else(|| {
+                let span = prep.system.metric.span();
+                let message = crate::ModelError::ClosedFormUnavailable { span }.to_string();
+                let mut d = nhpid_spec::Diagnostic::error(self.unavailable_code(), &message, span);
+                if !prep.geometry.metric_invertible {
+                    d = d.with_note("the metric is degenerate: the closed form needs G⁻¹");
+                }
+                Unavailable {
+                    diagnostic: d,
+                    has_help: false,
+                }
+            })
     }
 }
 

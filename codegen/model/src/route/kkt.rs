@@ -64,7 +64,11 @@ impl Prepared for Full {
     }
 
     fn solver<'a>(&'a self, geometry: &'a Geometry, _: Option<&'a SharedFactor>) -> Solver<'a> {
-        Box::new(KktSolver::new(&geometry.g, &geometry.a, geometry.metric_invertible))
+        Box::new(KktSolver::new(
+            &geometry.g,
+            &geometry.a,
+            geometry.metric_invertible,
+        ))
     }
 }
 
