@@ -26,7 +26,7 @@ include!("generated/ntrailer_3.rs");
 mod bench_support;
 
 use bench_support::{Report, callgrind_instructions, callgrind_instructions_of, median};
-use nhpid::interp::{Backend, HOT_AFTER, JitOptions, TapeSystem, initial_state};
+use nhpid::interp::{Backend, JitOptions, TapeSystem, initial_state};
 use nhpid::runtime::reference::{HandSphere, HandUnicycle};
 use nhpid::runtime::{Method, SimOptions, State, System, simulate};
 use nhpid_jit::Settings;
@@ -191,7 +191,7 @@ fn closed_loop_blocks(loaded: &nhpid::load::Loaded) -> Vec<BlockKind> {
     let s = TapeSystem::with_jit(
         &loaded.model,
         JitOptions {
-            hot_after: 0,
+            hot_after: Some(0),
             ..JitOptions::default()
         },
     )
@@ -201,6 +201,16 @@ fn closed_loop_blocks(loaded: &nhpid::load::Loaded) -> Vec<BlockKind> {
     let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
     s.rhs(&x.q, &x.v, &x.z, &mut vd, &mut zd).expect("rhs");
     s.evaluator().compiled_blocks()
+}
+
+/// The largest number of interpreted evaluations before the JIT compiles a block of the model.
+fn hot_after_max(loaded: &nhpid::load::Loaded) -> u32 {
+    let s = TapeSystem::with_backend(&loaded.model, Backend::Jit).expect("tapes");
+    BlockKind::ALL
+        .iter()
+        .filter_map(|&k| s.evaluator().hot_after(k))
+        .max()
+        .unwrap_or(0)
 }
 
 /// Wall time of compiling `blocks` with `settings`, one module per block as the JIT does.
@@ -232,8 +242,9 @@ fn main() {
         let loaded = model(sys);
         let s = system(sys, &args[at + 2], &loaded).expect("implementation");
         let batch = states(s.as_ref(), &initial_state(loaded.model.system()));
-        // Past the JIT's threshold first, so that both counts include the compile.
-        passes(s.as_ref(), &batch, 1 + HOT_AFTER as usize / batch.len());
+        // Past the JIT's thresholds first, so that both counts include the compile.
+        let warm = hot_after_max(&loaded);
+        passes(s.as_ref(), &batch, 1 + warm as usize / batch.len());
         passes(s.as_ref(), &batch, n);
         return;
     }
@@ -328,15 +339,16 @@ fn main() {
 /// configurations side by side (compile of the closed loop, rhs time).
 fn compile_tables(report: &mut Report, interp_saving: &[Option<f64>]) {
     report.line(&format!(
-        "JIT compile, default settings ({}; each block compiles after {HOT_AFTER} interpreted \
-         evaluations): median of 3, one module per block. Break-even: closed-loop compile ÷ (interpreter − JIT ns per rhs).",
+        "JIT compile, default settings ({}; each block compiles after the interpreted evaluations \
+         its size in operations predicts to repay the compile, `nhpid_jit::hot_after`): median of 3, one module per block. \
+         Break-even: closed-loop compile ÷ (interpreter − JIT ns per rhs), measured; threshold: the closed loop's blocks' predicted counts.",
         settings_name(Settings::default())
     ));
     report.line("");
     report.line(
-        "| system | closed-loop blocks | compile ms | compile instructions | every block: ms | instructions | break-even rhs calls |",
+        "| system | closed-loop blocks | operations | compile ms | compile instructions | every block: ms | instructions | break-even rhs calls | threshold |",
     );
-    report.line("|---|---|---:|---:|---:|---:|---:|");
+    report.line("|---|---|---:|---:|---:|---:|---:|---:|---:|");
     for (si, &(name, ..)) in SYSTEMS.iter().enumerate() {
         let loaded = model(si);
         let eval = Evaluator::new(&loaded.model).expect("tapes");
@@ -359,12 +371,23 @@ fn compile_tables(report: &mut Report, interp_saving: &[Option<f64>]) {
             }
         };
         let names: Vec<&str> = blocks.iter().map(|b| b.name()).collect();
+        let views: Vec<_> = blocks.iter().filter_map(|&k| eval.block_view(k)).collect();
+        let ops: Vec<String> = views
+            .iter()
+            .map(|v| nhpid_jit::block_ops(v).to_string())
+            .collect();
+        let thresholds: Vec<String> = views
+            .iter()
+            .map(|v| nhpid_jit::hot_after(v).to_string())
+            .collect();
         report.line(&format!(
-            "| {name} | {} | {ms_loop:.2} | {} | {ms_all:.2} | {} | {} |",
+            "| {name} | {} | {} | {ms_loop:.2} | {} | {ms_all:.2} | {} | {} | {} |",
             names.join(", "),
+            ops.join(", "),
             instr("loop"),
             instr("all"),
             fmt_opt(interp_saving[si], |d| format!("{:.0}", ms_loop * 1e6 / d)),
+            thresholds.join(", "),
         ));
     }
     report.line("");
@@ -386,7 +409,7 @@ fn compile_tables(report: &mut Report, interp_saving: &[Option<f64>]) {
                     &loaded.model,
                     JitOptions {
                         settings: *s,
-                        hot_after: 0,
+                        hot_after: Some(0),
                     },
                 )
                 .expect("tapes")

@@ -3,17 +3,17 @@
 //! `nhpid simulate` uses it; the generated code implements the same trait, so both share every
 //! integrator and diagnostic, and the tests compare the two sample by sample.
 
-use nhpid_model::{BlockInputs, BlockKind, Evaluator, Model};
+use nhpid_model::{BlockInputs, BlockKernel, BlockKind, Evaluator, Model};
 use nhpid_runtime::{
     FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, State, System,
     SystemError,
 };
 use nhpid_spec::InitialValue;
 use std::cell::RefCell;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 mod backend;
-pub use backend::{Backend, HOT_AFTER, JitOptions, NO_JIT_ENV};
+pub use backend::{Backend, JitOptions, NO_JIT_ENV};
 
 /// The tape-backed closed loop of one spec.
 pub struct TapeSystem {
@@ -35,6 +35,12 @@ pub struct TapeSystem {
     /// Output length of each block, by `BlockKind as usize` (0: absent): looked up on every
     /// evaluation, so an index rather than the evaluator's search.
     output_lens: [usize; BlockKind::ALL.len()],
+    /// Each block's native code once the evaluator has compiled it, by `BlockKind as usize`:
+    /// called directly, past the evaluator's lookup, hot counter and workspace.
+    direct: [OnceLock<Arc<dyn BlockKernel>>; BlockKind::ALL.len()],
+    /// The closed-loop rhs block's native code, once compiled: [`System::rhs_at`] hands it the
+    /// state's slices and reads its outputs with nothing in between.
+    direct_rhs: OnceLock<Arc<backend::NativeBlock>>,
     scratch: RefCell<(nhpid_model::Workspace, Vec<f64>)>,
 }
 
@@ -53,6 +59,8 @@ impl Clone for TapeSystem {
             gains: self.gains,
             disturbance: self.disturbance.clone(),
             output_lens: self.output_lens,
+            direct: self.direct.clone(),
+            direct_rhs: self.direct_rhs.clone(),
             scratch: RefCell::new((
                 self.eval.workspace(),
                 vec![0.0; self.scratch.borrow().1.len()],
@@ -162,6 +170,8 @@ impl TapeSystem {
                 }
                 lens
             },
+            direct: Default::default(),
+            direct_rhs: OnceLock::new(),
             scratch: RefCell::new((eval.workspace(), vec![0.0; longest])),
             eval: Arc::new(eval),
             backend,
@@ -171,6 +181,15 @@ impl TapeSystem {
     /// The back end that evaluates the tapes.
     pub fn backend(&self) -> Backend {
         self.backend
+    }
+
+    /// The blocks this system now calls straight into their native code (compiled, and
+    /// evaluated through this system since), in [`BlockKind::ALL`]'s order.
+    pub fn direct_blocks(&self) -> Vec<BlockKind> {
+        BlockKind::ALL
+            .into_iter()
+            .filter(|&k| self.direct[k as usize].get().is_some())
+            .collect()
     }
 
     /// The shared evaluator (for analysis tools that need other blocks).
@@ -208,8 +227,7 @@ impl TapeSystem {
             ..inputs
         };
         let mut s = self.scratch.borrow_mut();
-        self.eval
-            .eval(kind, &inputs, &mut s.0, &mut out)
+        self.eval_into(kind, &inputs, &mut s.0, &mut out)
             .map_err(to_system_error)?;
         Ok(out)
     }
@@ -222,15 +240,80 @@ impl TapeSystem {
     ) -> Result<(), SystemError> {
         let mut s = self.scratch.borrow_mut();
         let (ws, out) = &mut *s;
-        self.eval
-            .eval(kind, inputs, ws, out)
-            .map_err(to_system_error)?;
         let len = self.output_lens[kind as usize];
+        self.eval_into(kind, inputs, ws, &mut out[..len])
+            .map_err(to_system_error)?;
         if !out[..len].iter().all(|x| x.is_finite()) {
             return Err(SystemError::NonFinite { what: kind.name() });
         }
         f(&out[..len]);
         Ok(())
+    }
+}
+
+impl TapeSystem {
+    /// The fully actuated closed-loop rhs through its native code: what [`System::rhs_at`]
+    /// computes through the evaluator (the same values, the same errors), from the state's
+    /// slices as they are.
+    #[allow(clippy::too_many_arguments)] // System::rhs_at's arguments, and the code.
+    fn native_rhs(
+        &self,
+        code: &nhpid_jit::BlockCode,
+        time: &[f64; 1],
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        v_dot: &mut [f64],
+        z_dot: &mut [f64],
+    ) -> Result<(), SystemError> {
+        let groups = nhpid_jit::Groups::new([
+            q,
+            v,
+            z,
+            &self.params,
+            &self.gains,
+            &self.disturbance,
+            &[],
+            &[],
+            &[],
+            &[],
+            time,
+        ]);
+        let mut s = self.scratch.borrow_mut();
+        let out = &mut s.1;
+        code.eval_groups(&groups, out).map_err(to_system_error)?;
+        let n = v.len();
+        let (vs, zs) = out[..2 * n].split_at(n);
+        if !vs.iter().chain(zs).all(|x| x.is_finite()) {
+            return Err(SystemError::NonFinite {
+                what: BlockKind::Rhs.name(),
+            });
+        }
+        v_dot.copy_from_slice(vs);
+        z_dot.copy_from_slice(zs);
+        Ok(())
+    }
+
+    /// Evaluates block `kind` into `out` (its output length): straight into its native code
+    /// once compiled, else through the evaluator (which counts the call and compiles the block
+    /// when it becomes hot, after which this takes the native code for later calls).
+    #[inline]
+    fn eval_into(
+        &self,
+        kind: BlockKind,
+        inputs: &BlockInputs,
+        ws: &mut nhpid_model::Workspace,
+        out: &mut [f64],
+    ) -> Result<(), nhpid_model::EvalError> {
+        let slot = &self.direct[kind as usize];
+        if let Some(k) = slot.get() {
+            return k.eval(inputs, out);
+        }
+        let r = self.eval.eval(kind, inputs, ws, out);
+        if let Some(k) = self.eval.compiled_kernel(kind) {
+            let _ = slot.set(k);
+        }
+        r
     }
 }
 
@@ -343,6 +426,9 @@ impl System for TapeSystem {
     ) -> Result<(), SystemError> {
         let n = v.len();
         let time = [t];
+        if let Some(native) = self.direct_rhs.get() {
+            return self.native_rhs(&native.0, &time, q, v, z, v_dot, z_dot);
+        }
         let inputs = BlockInputs {
             time: &time,
             ..self.inputs(q, v, z)
@@ -359,7 +445,15 @@ impl System for TapeSystem {
         self.run(BlockKind::Rhs, &inputs, |out| {
             v_dot.copy_from_slice(&out[..n]);
             z_dot.copy_from_slice(&out[n..2 * n]);
-        })
+        })?;
+        if let Some(native) = self
+            .eval
+            .compiled_kernel(BlockKind::Rhs)
+            .and_then(backend::NativeBlock::of)
+        {
+            let _ = self.direct_rhs.set(native);
+        }
+        Ok(())
     }
 
     fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {

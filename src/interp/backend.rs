@@ -3,7 +3,7 @@
 //! and the fallback. `NHPID_NO_JIT=1` in the environment, or `--no-jit` on the command line,
 //! selects the interpreter.
 
-use nhpid_model::{BlockKernel, BlockView, Evaluator, KernelCompiler};
+use nhpid_model::{BlockInputs, BlockKernel, BlockView, EvalError, Evaluator, KernelCompiler};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 
@@ -66,47 +66,48 @@ impl Backend {
 
 /// How the JIT back end compiles: Cranelift's settings, and how many interpreted evaluations
 /// a block runs before its tapes are compiled.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct JitOptions {
     /// Cranelift's effort per function.
     pub settings: nhpid_jit::Settings,
-    /// Interpreted evaluations of a block before it is compiled (`0`: on first use).
-    pub hot_after: u32,
+    /// Interpreted evaluations of every block before it is compiled (`Some(0)`: on first use);
+    /// `None`, the default: each block's own break-even count ([`nhpid_jit::hot_after`]).
+    pub hot_after: Option<u32>,
 }
 
-/// Interpreted evaluations of a block before the JIT compiles it. The rent-or-buy rule compiles
-/// once the time spent interpreting reaches the compile's cost: that break-even count of calls,
-/// which `examples/bench_simulate.rs` prints per model, is largest for the smallest model (the
-/// unicycle, whose interpreter is already cheap), and this is about that count, so a short run of
-/// a small model (a 1 s simulation) stays interpreted. Larger models break even after fewer calls
-/// and so interpret longer than the rule asks before they compile.
-pub const HOT_AFTER: u32 = 2048;
+/// A block's native code as the evaluator holds it.
+pub(super) struct NativeBlock(pub(super) nhpid_jit::BlockCode);
 
-impl Default for JitOptions {
-    fn default() -> JitOptions {
-        JitOptions {
-            settings: nhpid_jit::Settings::default(),
-            hot_after: HOT_AFTER,
-        }
+impl NativeBlock {
+    /// The native code of `kernel`, when this back end compiled it.
+    pub(super) fn of(kernel: Arc<dyn BlockKernel>) -> Option<Arc<NativeBlock>> {
+        let any: Arc<dyn std::any::Any + Send + Sync> = kernel;
+        any.downcast::<NativeBlock>().ok()
     }
 }
 
-struct NativeBlock(nhpid_jit::BlockCode);
-
 impl BlockKernel for NativeBlock {
-    fn eval(&self, inputs: &[&[f64]], outputs: &mut [f64]) -> Result<(), &'static str> {
-        self.0.eval(inputs, outputs)
+    fn eval(&self, inputs: &BlockInputs, outputs: &mut [f64]) -> Result<(), EvalError> {
+        self.0.eval_inputs(inputs, outputs)
     }
 }
 
 /// Compiles one block (with the blocks it calls inlined) into a module of its own, freed with
 /// the evaluator.
-struct BlockCompiler(nhpid_jit::Compiler);
+struct BlockCompiler {
+    compiler: nhpid_jit::Compiler,
+    hot_after: Option<u32>,
+}
 
 impl KernelCompiler for BlockCompiler {
-    fn compile(&self, block: &BlockView) -> Option<Box<dyn BlockKernel>> {
-        let code = self.0.compile_block(block).ok()?;
-        Some(Box::new(NativeBlock(code)))
+    fn compile(&self, block: &BlockView) -> Option<Arc<dyn BlockKernel>> {
+        let code = self.compiler.compile_block(block).ok()?;
+        Some(Arc::new(NativeBlock(code)))
+    }
+
+    fn hot_after(&self, block: &BlockView) -> u32 {
+        self.hot_after
+            .unwrap_or_else(|| nhpid_jit::hot_after(block))
     }
 }
 
@@ -117,6 +118,9 @@ pub(super) fn install(
     options: JitOptions,
 ) -> Result<(), nhpid_jit::JitError> {
     let compiler = nhpid_jit::Compiler::new(options.settings)?;
-    eval.set_compiler(Arc::new(BlockCompiler(compiler)), options.hot_after);
+    eval.set_compiler(Arc::new(BlockCompiler {
+        compiler,
+        hot_after: options.hot_after,
+    }));
     Ok(())
 }

@@ -81,7 +81,7 @@ fn same(a: &[f64], b: &[f64]) -> bool {
 /// The JIT compiling every block the first time it runs (the default waits until it is hot).
 fn on_first_use() -> JitOptions {
     JitOptions {
-        hot_after: 0,
+        hot_after: Some(0),
         ..JitOptions::default()
     }
 }
@@ -281,4 +281,125 @@ fn the_environment_variable_and_the_default() {
     assert_eq!(Backend::from_env_value(Some("0")), Backend::Jit);
     assert_eq!(Backend::from_env_value(Some("1")), Backend::Interpreter);
     assert_eq!(Backend::from_env_value(Some("yes")), Backend::Interpreter);
+}
+
+/// A random state of `m`'s closed loop (`z` too) around its initial state.
+fn random_state(m: &Model, rng: &mut Rng) -> nhpid_runtime::State {
+    let mut x = initial_state(m.system());
+    for a in x.q.iter_mut().chain(&mut x.v).chain(&mut x.z) {
+        *a += 0.3 * rng.next();
+    }
+    x
+}
+
+/// Every output the system's methods give at `x`, as bits (errors as their text).
+fn outcomes_at(s: &TapeSystem, x: &nhpid_runtime::State) -> Vec<String> {
+    let n = x.v.len();
+    let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
+    let bits = |xs: &[f64]| xs.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
+    let rhs = s
+        .rhs_at(0.25, &x.q, &x.v, &x.z, &mut vd, &mut zd)
+        .map(|()| (bits(&vd), bits(&zd)));
+    let obs = s
+        .observe(&x.q, &x.v, &x.z)
+        .map(|o| (o.morse.to_bits(), bits(&o.control)));
+    let pot = s.potential_energy(&x.q).map(f64::to_bits);
+    vec![format!("{rhs:?}"), format!("{obs:?}"), format!("{pot:?}")]
+}
+
+#[test]
+fn the_direct_native_path_agrees_bitwise_on_every_shipped_spec() {
+    let mut direct = 0;
+    for path in shipped_specs().into_iter().filter(|p| small(p)) {
+        let m = model(&path);
+        let jit = TapeSystem::with_jit(&m, on_first_use()).unwrap();
+        let interp = TapeSystem::with_backend(&m, Backend::Interpreter).unwrap();
+        let mut rng = Rng(11);
+        for call in 0..5 {
+            let x = random_state(&m, &mut rng);
+            // The first call compiles through the evaluator; the later ones call the native
+            // code directly.
+            assert_eq!(
+                outcomes_at(&jit, &x),
+                outcomes_at(&interp, &x),
+                "{} call {call}",
+                path.display()
+            );
+        }
+        let blocks = jit.direct_blocks();
+        assert!(
+            blocks.contains(&BlockKind::Observe) && blocks.contains(&BlockKind::Energy),
+            "{}: direct {blocks:?}",
+            path.display()
+        );
+        assert!(interp.direct_blocks().is_empty());
+        direct += blocks.len();
+    }
+    assert!(direct > 20, "only {direct} direct blocks");
+}
+
+#[test]
+fn a_block_not_yet_compiled_is_evaluated_through_the_interpreter() {
+    let m = model(&Path::new(ROOT).join("specs/unicycle.nhpid"));
+    let never = TapeSystem::with_jit(
+        &m,
+        JitOptions {
+            hot_after: Some(u32::MAX),
+            ..JitOptions::default()
+        },
+    )
+    .unwrap();
+    let interp = TapeSystem::with_backend(&m, Backend::Interpreter).unwrap();
+    let mut rng = Rng(5);
+    for _ in 0..4 {
+        let x = random_state(&m, &mut rng);
+        assert_eq!(outcomes_at(&never, &x), outcomes_at(&interp, &x));
+    }
+    assert!(never.direct_blocks().is_empty());
+    assert!(never.evaluator().compiled_blocks().is_empty());
+}
+
+#[test]
+fn wrong_input_lengths_give_the_interpreters_error_on_the_direct_path() {
+    let m = model(&Path::new(ROOT).join("specs/spherical_robot.nhpid"));
+    let jit = TapeSystem::with_jit(&m, on_first_use()).unwrap();
+    let interp = TapeSystem::with_backend(&m, Backend::Interpreter).unwrap();
+    let x = initial_state(m.system());
+    let short = &x.q[..x.q.len() - 1];
+    for kind in [BlockKind::Morse, BlockKind::Energy, BlockKind::Rhs] {
+        let good = BlockInputs {
+            config: &x.q,
+            velocity: &x.v,
+            integral: &x.z,
+            ..Default::default()
+        };
+        let bad = BlockInputs {
+            config: short,
+            ..good
+        };
+        let bad_v = BlockInputs {
+            velocity: &x.v[1..],
+            ..good
+        };
+        for _ in 0..2 {
+            // Once through the evaluator (compiling), once directly.
+            assert_eq!(
+                jit.eval_block(kind, good),
+                interp.eval_block(kind, good),
+                "{kind:?}"
+            );
+            assert_eq!(
+                jit.eval_block(kind, bad),
+                interp.eval_block(kind, bad),
+                "{kind:?}"
+            );
+            assert_eq!(
+                jit.eval_block(kind, bad_v),
+                interp.eval_block(kind, bad_v),
+                "{kind:?}"
+            );
+        }
+        assert!(jit.eval_block(kind, bad).is_err(), "{kind:?}");
+        assert!(jit.direct_blocks().contains(&kind), "{kind:?}");
+    }
 }

@@ -3,7 +3,9 @@
 //! bits before and after the switch.
 
 use nhpid::interp::{Backend, JitOptions, TapeSystem, initial_state};
-use nhpid_model::{BlockKernel, BlockKind, BlockView, Evaluator, KernelCompiler, Model};
+use nhpid_model::{
+    BlockInputs, BlockKernel, BlockKind, BlockView, EvalError, Evaluator, KernelCompiler, Model,
+};
 use nhpid_runtime::System;
 use std::path::Path;
 use std::sync::Arc;
@@ -17,7 +19,7 @@ fn model(spec: &str) -> Model {
 
 fn jit(hot_after: u32) -> JitOptions {
     JitOptions {
-        hot_after,
+        hot_after: Some(hot_after),
         ..JitOptions::default()
     }
 }
@@ -105,15 +107,19 @@ struct Counting {
 struct Native(nhpid_jit::BlockCode);
 
 impl BlockKernel for Native {
-    fn eval(&self, inputs: &[&[f64]], outputs: &mut [f64]) -> Result<(), &'static str> {
-        self.0.eval(inputs, outputs)
+    fn eval(&self, inputs: &BlockInputs, outputs: &mut [f64]) -> Result<(), EvalError> {
+        self.0.eval_inputs(inputs, outputs)
     }
 }
 
 impl KernelCompiler for Counting {
-    fn compile(&self, block: &BlockView) -> Option<Box<dyn BlockKernel>> {
+    fn compile(&self, block: &BlockView) -> Option<Arc<dyn BlockKernel>> {
         self.compiles.fetch_add(1, Ordering::SeqCst);
-        Some(Box::new(Native(self.jit.compile_block(block).ok()?)))
+        Some(Arc::new(Native(self.jit.compile_block(block).ok()?)))
+    }
+
+    fn hot_after(&self, _: &BlockView) -> u32 {
+        5
     }
 }
 
@@ -121,9 +127,13 @@ impl KernelCompiler for Counting {
 struct Refusing(AtomicUsize);
 
 impl KernelCompiler for Refusing {
-    fn compile(&self, _: &BlockView) -> Option<Box<dyn BlockKernel>> {
+    fn compile(&self, _: &BlockView) -> Option<Arc<dyn BlockKernel>> {
         self.0.fetch_add(1, Ordering::SeqCst);
         None
+    }
+
+    fn hot_after(&self, _: &BlockView) -> u32 {
+        0
     }
 }
 
@@ -136,7 +146,7 @@ fn threads_sharing_an_evaluator_compile_each_block_once() {
         compiles: AtomicUsize::new(0),
         jit: nhpid_jit::Compiler::new(nhpid_jit::Settings::default()).unwrap(),
     });
-    eval.set_compiler(counting.clone(), 5);
+    eval.set_compiler(counting.clone());
     let eval = Arc::new(eval);
     let params: Vec<f64> = m
         .system()
@@ -199,7 +209,7 @@ fn threads_sharing_an_evaluator_compile_each_block_once() {
 
     let mut refused = Evaluator::new(&m).unwrap();
     let refusing = Arc::new(Refusing(AtomicUsize::new(0)));
-    refused.set_compiler(refusing.clone(), 0);
+    refused.set_compiler(refusing.clone());
     let mut ws = refused.workspace();
     let mut out = vec![0.0; refused.output_len(BlockKind::Morse).unwrap()];
     let inputs = nhpid_model::BlockInputs {
@@ -213,6 +223,7 @@ fn threads_sharing_an_evaluator_compile_each_block_once() {
             .unwrap();
     }
     assert!(refused.compiled_blocks().is_empty());
+    assert!(refused.compiled_kernel(BlockKind::Morse).is_none());
     assert_eq!(
         refusing.0.load(Ordering::SeqCst),
         1,

@@ -34,12 +34,13 @@ struct Lu {
     pivots: Vec<Value>,
 }
 
-/// The top-level block's inputs: a pointer to one pointer per input group; each group's
-/// pointer and each input loaded on first use.
+/// The top-level block's inputs: a pointer to one `(pointer, length)` pair per input group,
+/// indexed by [`InputGroup`] (the layout of [`crate::RawGroup`]); each group's pointer and each
+/// input loaded on first use.
 struct TopInputs {
     base: Value,
     pointer: types::Type,
-    /// `(group, index within it)` of each top-level input slot.
+    /// `(InputGroup as usize, index within the group)` of each top-level input slot.
     at: Vec<(usize, usize)>,
     groups: Vec<Option<Value>>,
     loaded: Vec<Option<Value>>,
@@ -54,7 +55,7 @@ impl TopInputs {
         let group = match self.groups[g] {
             Some(p) => p,
             None => {
-                let offset = i32::try_from(self.pointer.bytes() as usize * g).ok()?;
+                let offset = i32::try_from(2 * self.pointer.bytes() as usize * g).ok()?;
                 let p = b
                     .ins()
                     .load(self.pointer, MemFlagsData::trusted(), self.base, offset);
@@ -132,32 +133,52 @@ impl TapeInputs for FrameInputs<'_> {
 
 impl<'e, 'a, 'b> BlockLowering<'e, 'a, 'b> {
     /// Lowering into `e`, whose current block is the function's entry with parameters
-    /// `(groups, outputs)`: `groups` points at one pointer per input group, of `group_lens`.
+    /// `(groups, outputs)`: `groups` points at one `(pointer, length)` per [`InputGroup`]; the
+    /// block reads `inputs`, in that slot order. Emits the length checks first: a group of
+    /// another length than the block reads returns [`crate::LENGTH_ERROR`] + its group before
+    /// anything is loaded, in the interpreter's order of checks.
     pub(crate) fn new(
         e: &'e mut Emitter<'a, 'b>,
         groups: Value,
         pointer: types::Type,
-        group_lens: &[usize],
-    ) -> BlockLowering<'e, 'a, 'b> {
+        inputs: &[(InputGroup, usize)],
+    ) -> Option<BlockLowering<'e, 'a, 'b>> {
         let fail = e.b.create_block();
         e.b.append_block_param(fail, types::I32);
-        let at: Vec<(usize, usize)> = group_lens
+        for &(g, len) in inputs {
+            let g = g as usize;
+            let offset = i32::try_from(pointer.bytes() as usize * (2 * g + 1)).ok()?;
+            let got =
+                e.b.ins()
+                    .load(pointer, MemFlagsData::trusted(), groups, offset);
+            let ok =
+                e.b.ins()
+                    .icmp_imm_u(IntCC::Equal, got, i64::try_from(len).ok()?);
+            let cont = e.b.create_block();
+            let code =
+                e.b.ins()
+                    .iconst(types::I32, i64::from(crate::LENGTH_ERROR) + g as i64);
+            e.b.ins()
+                .brif(ok, cont, &[], fail, &[BlockArg::Value(code)]);
+            e.b.switch_to_block(cont);
+            e.b.seal_block(cont);
+        }
+        let at: Vec<(usize, usize)> = inputs
             .iter()
-            .enumerate()
-            .flat_map(|(g, &n)| (0..n).map(move |i| (g, i)))
+            .flat_map(|&(g, n)| (0..n).map(move |i| (g as usize, i)))
             .collect();
-        BlockLowering {
+        Some(BlockLowering {
             e,
             top: TopInputs {
                 base: groups,
                 pointer,
                 loaded: vec![None; at.len()],
                 at,
-                groups: vec![None; group_lens.len()],
+                groups: vec![None; crate::INPUT_GROUPS],
             },
             fail,
             whats: Vec::new(),
-        }
+        })
     }
 
     /// Lowers `view` (the top-level block) and stores its outputs; `None` on a malformed view.

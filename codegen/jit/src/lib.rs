@@ -35,13 +35,16 @@
 mod block;
 mod libcalls;
 mod lower;
+mod threshold;
+
+pub use threshold::{block_ops, hot_after, hot_after_ops};
 
 use cranelift_codegen::ir::{AbiParam, InstBuilder, types};
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::FunctionBuilder;
 use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::{FuncId, Module};
-use nhpid_model::BlockView;
+use nhpid_model::{BlockInputs, BlockView, EvalError, InputGroup};
 use nhpid_sym::Tape;
 use std::sync::{Arc, Mutex};
 
@@ -212,22 +215,20 @@ impl Compiler {
             .module
             .declare_anonymous_function(&jit.ctx.func.signature)
             .map_err(err)?;
-        let group_lens: Vec<usize> = view.inputs.iter().map(|&(_, n)| n).collect();
-        if group_lens.len() > MAX_GROUPS {
-            return Err(JitError(format!("more than {MAX_GROUPS} input groups")));
-        }
         let whats = {
             let mut b = FunctionBuilder::new(&mut jit.ctx.func, &mut jit.fctx);
             let (inputs, outputs) = lower::entry(&mut b);
             let mut e = lower::Emitter::new(b, &mut jit.module, &jit.libcalls);
-            let mut l = block::BlockLowering::new(&mut e, inputs, ptr, &group_lens);
-            let lowered = l.top(view, outputs);
-            let whats = std::mem::take(&mut l.whats);
+            let lowered =
+                block::BlockLowering::new(&mut e, inputs, ptr, view.inputs).and_then(|mut l| {
+                    l.top(view, outputs)?;
+                    Some(std::mem::take(&mut l.whats))
+                });
             // A malformed view leaves the function unfinished; it is dropped, never defined.
             if lowered.is_some() {
                 e.finish();
             }
-            lowered.map(|()| whats)
+            lowered
         };
         let whats = whats.ok_or_else(|| {
             JitError(format!(
@@ -249,7 +250,7 @@ impl Compiler {
             // `(ptr, ptr) -> i32` under the host's default calling convention, which is
             // `extern "C"`'s; it stays valid while `owner` (held by the block) lives.
             code: unsafe { std::mem::transmute::<*const u8, BlockFn>(p) },
-            group_lens,
+            groups: view.inputs.to_vec(),
             n_outputs: view.outputs.output_len(),
             whats,
             _owner: owner,
@@ -266,19 +267,76 @@ impl Compiler {
     }
 }
 
-/// The signature of a compiled block: a pointer to one pointer per input group, the outputs;
-/// 0 or the failing factorisation's code returned.
-type BlockFn = extern "C" fn(*const *const f64, *mut f64) -> u32;
+/// The signature of a compiled block: a pointer to one [`RawGroup`] per [`InputGroup`], the
+/// outputs; 0, the failing factorisation's code or [`LENGTH_ERROR`] + a group returned.
+type BlockFn = extern "C" fn(*const RawGroup, *mut f64) -> u32;
 
-/// The most input groups a block reads (`nhpid_model::InputGroup` has eleven).
-const MAX_GROUPS: usize = 16;
+/// How many input groups there are: the compiled code indexes its argument by `InputGroup`.
+pub const INPUT_GROUPS: usize = nhpid_model::INPUT_GROUPS;
+
+/// The return code of an input group of the wrong length: this plus the group's index.
+pub(crate) const LENGTH_ERROR: u32 = 1 << 16;
+
+/// One input group as compiled code reads it: where it starts and how long it is. The code
+/// compares the length with the block's before it loads anything.
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct RawGroup {
+    ptr: *const f64,
+    len: usize,
+}
+
+impl RawGroup {
+    #[inline]
+    fn of(s: &[f64]) -> RawGroup {
+        RawGroup {
+            ptr: s.as_ptr(),
+            len: s.len(),
+        }
+    }
+}
+
+/// Every input group of a block evaluation, indexed by [`InputGroup`], as compiled code reads
+/// them (a group the block does not read may be empty).
+#[derive(Clone, Copy)]
+pub struct Groups<'a> {
+    raw: [RawGroup; INPUT_GROUPS],
+    _borrows: std::marker::PhantomData<&'a [f64]>,
+}
+
+impl<'a> Groups<'a> {
+    /// The groups `by_group[g as usize]`.
+    #[inline]
+    pub fn new(by_group: [&'a [f64]; INPUT_GROUPS]) -> Groups<'a> {
+        // Spelled out rather than `map`ped: this is on the closed loop's path, and the
+        // optimiser then turns it into stores of the caller's slices.
+        let [a, b, c, d, e, f, g, h, i, j, k] = by_group;
+        let of = RawGroup::of;
+        Groups {
+            raw: [
+                of(a),
+                of(b),
+                of(c),
+                of(d),
+                of(e),
+                of(f),
+                of(g),
+                of(h),
+                of(i),
+                of(j),
+                of(k),
+            ],
+            _borrows: std::marker::PhantomData,
+        }
+    }
+}
 
 /// One compiled block ([`Compiler::compile_block`]): what the interpreter computes for it,
 /// tapes, factorisations and calls together.
 pub struct BlockCode {
     code: BlockFn,
-    /// The length of each input group.
-    group_lens: Vec<usize>,
+    /// The input groups the block reads, with their lengths, in slot order.
+    groups: Vec<(InputGroup, usize)>,
     n_outputs: usize,
     /// The `what` of each factorisation, by error code − 1.
     whats: Vec<&'static str>,
@@ -286,43 +344,104 @@ pub struct BlockCode {
 }
 
 impl BlockCode {
+    /// Evaluates into `outputs` exactly as [`Evaluator::eval`](nhpid_model::Evaluator::eval)'s
+    /// interpreter does, with the same errors: a group of the wrong length, a singular
+    /// factorisation (the outputs are then not written).
+    ///
+    /// # Panics
+    /// If `outputs` is shorter than the block's.
+    pub fn eval_inputs(&self, inputs: &BlockInputs, outputs: &mut [f64]) -> Result<(), EvalError> {
+        self.eval_groups(&Groups::new(inputs.by_group()), outputs)
+    }
+
+    /// [`BlockCode::eval_inputs`] with the groups already laid out for the code: the caller that
+    /// evaluates one block in a loop (the closed-loop rhs) builds them from its slices directly.
+    ///
+    /// # Panics
+    /// If `outputs` is shorter than the block's.
+    #[inline]
+    pub fn eval_groups(&self, groups: &Groups, outputs: &mut [f64]) -> Result<(), EvalError> {
+        self.call(&groups.raw, outputs).map_err(|e| match e {
+            Failure::Singular(what) => EvalError::Singular { what },
+            Failure::Length(g) => {
+                let &(group, expected) = self
+                    .groups
+                    .iter()
+                    .find(|(h, _)| *h as usize == g)
+                    .expect("the code names a group the block reads");
+                EvalError::InputLength {
+                    group,
+                    got: groups.raw[g].len,
+                    expected,
+                }
+            }
+        })
+    }
+
     /// Evaluates into `outputs`; `inputs` holds one slice per input group of the block's view,
     /// in order. `Err(what)` names the factorisation found singular (the outputs are then not
     /// written).
     ///
     /// # Panics
-    /// If there are not as many groups as the block reads, or a group or `outputs` is shorter
-    /// than the block's.
+    /// If there are not as many groups as the block reads, a group has another length than
+    /// the block's, or `outputs` is shorter than the block's.
     pub fn eval(&self, inputs: &[&[f64]], outputs: &mut [f64]) -> Result<(), &'static str> {
         assert!(
-            inputs.len() == self.group_lens.len() && outputs.len() >= self.n_outputs,
-            "block called with {} groups / {} outputs, needs {} / {}",
+            inputs.len() == self.groups.len(),
+            "block called with {} groups, needs {}",
             inputs.len(),
+            self.groups.len(),
+        );
+        let mut groups = [RawGroup::of(&[]); INPUT_GROUPS];
+        for (&(g, _), s) in self.groups.iter().zip(inputs) {
+            groups[g as usize] = RawGroup::of(s);
+        }
+        match self.call(&groups, outputs) {
+            Ok(()) => Ok(()),
+            Err(Failure::Singular(what)) => Err(what),
+            Err(Failure::Length(g)) => panic!("input group {g:?} of the wrong length"),
+        }
+    }
+
+    #[inline]
+    fn call(&self, groups: &[RawGroup; INPUT_GROUPS], outputs: &mut [f64]) -> Result<(), Failure> {
+        assert!(
+            outputs.len() >= self.n_outputs,
+            "block called with {} outputs, needs {}",
             outputs.len(),
-            self.group_lens.len(),
             self.n_outputs
         );
-        let mut groups = [std::ptr::null::<f64>(); MAX_GROUPS];
-        for ((p, g), &n) in groups.iter_mut().zip(inputs).zip(&self.group_lens) {
-            assert!(g.len() >= n, "input group of {} values, needs {n}", g.len());
-            *p = g.as_ptr();
-        }
-        // SAFETY: `code` was compiled by `Compiler::compile_block` from a view whose input group
-        // `g` is read at `groups[g][..group_lens[g]]` and whose outputs are
-        // `outputs[..n_outputs]`; the lowering addresses only those offsets (everything else
-        // lives in registers or Cranelift's own stack frame), all lengths checked above; the
-        // code stays mapped while `_owner` lives and calls only the `extern "C"` functions of
-        // `libcalls`.
+        // SAFETY: `code` was compiled by `Compiler::compile_block` from a view whose input
+        // groups are `groups`; the code first checks that each group it reads has the view's
+        // length (returning `LENGTH_ERROR` + the group otherwise, having loaded nothing), then
+        // reads group `g` at `groups[g].ptr[..groups[g].len]` only, and writes
+        // `outputs[..n_outputs]` only (checked above); everything else lives in registers or
+        // Cranelift's own stack frame. The code stays mapped while `_owner` lives and calls only
+        // the `extern "C"` functions of `libcalls`.
         let code = (self.code)(groups.as_ptr(), outputs.as_mut_ptr());
         match code {
             0 => Ok(()),
-            c => Err(self
-                .whats
-                .get(c as usize - 1)
-                .copied()
-                .unwrap_or("native block")),
+            c if c >= LENGTH_ERROR => Err(Failure::Length((c - LENGTH_ERROR) as usize)),
+            c => Err(Failure::Singular(
+                self.whats
+                    .get(c as usize - 1)
+                    .copied()
+                    .unwrap_or("native block"),
+            )),
         }
     }
+
+    /// The number of outputs the block writes.
+    pub fn output_len(&self) -> usize {
+        self.n_outputs
+    }
+}
+
+/// Why a compiled block returned early.
+enum Failure {
+    Singular(&'static str),
+    /// The group of this index has another length than the block reads.
+    Length(usize),
 }
 
 /// Collects tapes and compiles them into one module.

@@ -56,7 +56,8 @@ impl<'a> BlockInputs<'a> {
         Ok(src)
     }
 
-    fn group(&self, g: InputGroup) -> &'a [f64] {
+    /// Group `g`.
+    pub fn group(&self, g: InputGroup) -> &'a [f64] {
         match g {
             InputGroup::Config => self.config,
             InputGroup::Velocity => self.velocity,
@@ -70,6 +71,23 @@ impl<'a> BlockInputs<'a> {
             InputGroup::Actuators => self.actuators,
             InputGroup::Time => self.time,
         }
+    }
+
+    /// Every group, indexed by `InputGroup as usize` (the layout compiled blocks read).
+    pub fn by_group(&self) -> [&'a [f64]; INPUT_GROUPS] {
+        [
+            self.config,
+            self.velocity,
+            self.integral,
+            self.params,
+            self.gains,
+            self.disturbance,
+            self.covector,
+            self.lyapunov,
+            self.sample_period,
+            self.actuators,
+            self.time,
+        ]
     }
 }
 
@@ -140,7 +158,7 @@ enum Op {
 
 /// How many input groups there are (`Time` is [`InputGroup`]'s last variant): a block reads each
 /// at most once.
-const INPUT_GROUPS: usize = InputGroup::Time as usize + 1;
+pub const INPUT_GROUPS: usize = InputGroup::Time as usize + 1;
 
 /// Where a plan step reads a value.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -336,21 +354,6 @@ fn read_slots(ctx: &Ctx, slot_of: &HashMap<Id, usize>, exprs: &[Id], avail: usiz
     reads.sort_unstable();
     reads.dedup();
     reads
-}
-
-/// Evaluates `b` through its native code `k`, the input groups passed as they are.
-fn native(
-    b: &Compiled,
-    k: &dyn BlockKernel,
-    inputs: &BlockInputs,
-    out: &mut [f64],
-) -> Result<(), EvalError> {
-    let mut groups: [&[f64]; INPUT_GROUPS] = [&[]; INPUT_GROUPS];
-    for (dst, &(g, len)) in groups.iter_mut().zip(&b.inputs) {
-        *dst = inputs.group_of_len(g, len)?;
-    }
-    k.eval(&groups[..b.inputs.len()], &mut out[..b.output_len])
-        .map_err(|what| EvalError::Singular { what })
 }
 
 /// How deep `block`'s chain of calls goes (0: it calls nothing).
@@ -570,7 +573,7 @@ impl Evaluator {
             .block(kind)
             .ok_or(EvalError::MissingBlock(kind.name()))?;
         match self.kernel(b) {
-            Some(k) => native(b, k, inputs, out),
+            Some(k) => k.eval(inputs, &mut out[..b.output_len]),
             None => self.interpret(b, inputs, ws, out),
         }
     }

@@ -45,8 +45,8 @@ pub use blocks::Geometry;
 pub use cost::CostModel;
 pub use error::ModelError;
 pub use eval::{
-    BlockInputs, BlockKernel, BlockView, EvalError, Evaluator, KernelCompiler, PIVOT_TOLERANCE,
-    Source, StepView, Workspace, reference_solve,
+    BlockInputs, BlockKernel, BlockView, EvalError, Evaluator, INPUT_GROUPS, KernelCompiler,
+    PIVOT_TOLERANCE, Source, StepView, Workspace, reference_solve,
 };
 pub use feasibility::{SAMPLES, TOLERANCE, Violation, WINDOW, worst_violation};
 pub use frame::Frame;

@@ -7,27 +7,31 @@
 //! for the blocks it calls often enough to repay the compile. Native code and interpreter give
 //! the same bits, so where the switch happens does not show in any result.
 
-use super::{Compiled, Evaluator, Op, PIVOT_TOLERANCE, Source};
+use super::{BlockInputs, Compiled, EvalError, Evaluator, Op, PIVOT_TOLERANCE, Source};
 use crate::plan::{BlockKind, InputGroup};
 use nhpid_sym::Tape;
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Arc, OnceLock};
 
-/// One compiled block: reads the block's input groups (one slice per entry of
-/// [`BlockView::inputs`], in that order, each of its length), writes its outputs; the same
-/// values and the same errors as [`Evaluator::eval`]'s interpreter. The groups are passed as
-/// they are, so nothing is copied on the way in.
-pub trait BlockKernel: Send + Sync {
-    /// Evaluates into `outputs`; `Err(what)` names the factorisation found singular (the
-    /// interpreter's [`EvalError::Singular`](super::EvalError::Singular)).
-    fn eval(&self, inputs: &[&[f64]], outputs: &mut [f64]) -> Result<(), &'static str>;
+/// One compiled block: reads the block's input groups, writes its outputs; the same values and
+/// the same errors (a group of the wrong length, a singular factorisation) as
+/// [`Evaluator::eval`]'s interpreter. The groups are passed as they are, so nothing is copied on
+/// the way in. (`Any`: a caller that knows the back end may take its concrete type, to call it
+/// without this trait.)
+pub trait BlockKernel: std::any::Any + Send + Sync {
+    /// Evaluates into `outputs` (the block's output length).
+    fn eval(&self, inputs: &BlockInputs, outputs: &mut [f64]) -> Result<(), EvalError>;
 }
 
 /// Compiles one block ([`Evaluator::block_view`]); `None` when it cannot (the block then stays
 /// interpreted).
 pub trait KernelCompiler: Send + Sync {
     /// The native code of `block`.
-    fn compile(&self, block: &BlockView) -> Option<Box<dyn BlockKernel>>;
+    fn compile(&self, block: &BlockView) -> Option<Arc<dyn BlockKernel>>;
+
+    /// How many times `block` is interpreted before it is compiled (`0`: on first use): the
+    /// compiler knows what its compile costs against what a native call saves.
+    fn hot_after(&self, block: &BlockView) -> u32;
 }
 
 /// A block as the interpreter runs it. Its register file holds the inputs in `inputs`' order
@@ -114,19 +118,20 @@ pub enum StepView<'a> {
     },
 }
 
-/// The installed compiler and after how many interpreted evaluations a block is compiled.
+/// The installed compiler.
 pub(super) struct Hook {
     compiler: Arc<dyn KernelCompiler>,
-    hot_after: u32,
 }
 
 /// One block's native code: compiled at most once, shared by every thread evaluating it.
 #[derive(Default)]
 pub(super) struct Native {
     /// `Some(None)`: the compiler refused the block.
-    kernel: OnceLock<Option<Box<dyn BlockKernel>>>,
+    kernel: OnceLock<Option<Arc<dyn BlockKernel>>>,
     /// Interpreted evaluations so far (counted only until the block is compiled).
     calls: AtomicU32,
+    /// Interpreted evaluations before the block is compiled ([`KernelCompiler::hot_after`]).
+    hot_after: u32,
 }
 
 impl Evaluator {
@@ -214,14 +219,26 @@ impl Evaluator {
         }
     }
 
-    /// Evaluate each block through `compiler`'s native code once the block has been evaluated
-    /// `hot_after` times by the interpreter (`0`: compile on first use). Blocks already compiled
-    /// by an earlier compiler keep their code.
-    pub fn set_compiler(&mut self, compiler: Arc<dyn KernelCompiler>, hot_after: u32) {
-        self.compiler = Some(Hook {
-            compiler,
-            hot_after,
-        });
+    /// Evaluate each block through `compiler`'s native code once the interpreter has evaluated
+    /// it as many times as [`KernelCompiler::hot_after`] says for it. Blocks already compiled by
+    /// an earlier compiler keep their code.
+    pub fn set_compiler(&mut self, compiler: Arc<dyn KernelCompiler>) {
+        let thresholds: Vec<u32> = self
+            .blocks
+            .iter()
+            .map(|b| compiler.hot_after(&self.view(b)))
+            .collect();
+        for (b, t) in self.blocks.iter_mut().zip(thresholds) {
+            b.native.hot_after = t;
+        }
+        self.compiler = Some(Hook { compiler });
+    }
+
+    /// After how many interpreted evaluations block `kind` is compiled (`None`: no compiler, or
+    /// no such block).
+    pub fn hot_after(&self, kind: BlockKind) -> Option<u32> {
+        self.compiler.as_ref()?;
+        Some(self.block(kind)?.native.hot_after)
     }
 
     /// Whether a compiler is installed ([`Evaluator::set_compiler`]).
@@ -238,6 +255,12 @@ impl Evaluator {
             .collect()
     }
 
+    /// The native code block `kind` runs with, once compiled (neither counts an evaluation nor
+    /// compiles): a caller that evaluates the block often can keep it and call it directly.
+    pub fn compiled_kernel(&self, kind: BlockKind) -> Option<Arc<dyn BlockKernel>> {
+        self.block(kind)?.native.kernel.get()?.clone()
+    }
+
     /// The native code `b` runs with now, compiling it if this evaluation makes the block hot.
     pub(super) fn kernel<'a>(&self, b: &'a Compiled) -> Option<&'a dyn BlockKernel> {
         if let Some(k) = b.native.kernel.get() {
@@ -245,7 +268,7 @@ impl Evaluator {
         }
         let hook = self.compiler.as_ref()?;
         let before = b.native.calls.fetch_add(1, Ordering::Relaxed);
-        if before < hook.hot_after {
+        if before < b.native.hot_after {
             return None;
         }
         b.native
