@@ -203,10 +203,11 @@ fn closed_loop_blocks(loaded: &nhpid::load::Loaded) -> Vec<BlockKind> {
     s.evaluator().compiled_blocks()
 }
 
-/// The largest number of interpreted evaluations before the JIT compiles a block of the model.
+/// The largest number of interpreted evaluations before the JIT compiles a block of the
+/// closed loop.
 fn hot_after_max(loaded: &nhpid::load::Loaded) -> u32 {
     let s = TapeSystem::with_backend(&loaded.model, Backend::Jit).expect("tapes");
-    BlockKind::ALL
+    closed_loop_blocks(loaded)
         .iter()
         .filter_map(|&k| s.evaluator().hot_after(k))
         .max()
@@ -269,7 +270,8 @@ fn main() {
          implementation once over a fixed batch of states along a run); instructions per rhs: \
          callgrind, the difference of 24 and 4 passes over the batch after a warm-up past the JIT's threshold (N = 12 only with `--n12`); steps/s: best of 3 runs of \
          10 s at dt = 1e-3 (rk4, lie4 on the sphere). The JIT compiles each block on its own when it becomes hot; \
-         the compile tables below time that per block.",
+         the compile tables below time that per block. Once the closed loop's rhs block is compiled, `TapeSystem::rhs` \
+         calls its native code directly with the state's slices (no evaluator, counter or copy in between).",
     );
     report.line(
         "| system | implementation | rhs ns/call | instructions/rhs | vs generated | steps/s |",
@@ -277,6 +279,8 @@ fn main() {
     report.line("|---|---|---:|---:|---:|---:|");
     // Per system: ns an rhs costs the interpreter more than the JIT (the rent-or-buy figure).
     let mut interp_saving = Vec::new();
+    // Per system: (instructions, median ns) of generated, JIT, interpreter.
+    let mut summary: Vec<[(Option<f64>, Option<f64>); 3]> = Vec::new();
     for (si, &(name, _, method)) in SYSTEMS.iter().enumerate() {
         let loaded = model(si);
         let x0 = initial_state(loaded.model.system());
@@ -313,6 +317,10 @@ fn main() {
                 .map(|k| median(ns[k].clone()))
         };
         interp_saving.push(med("interpreter").zip(med("jit")).map(|(i, j)| i - j));
+        summary.push(["generated", "jit", "interpreter"].map(|imp| {
+            let k = impls.iter().position(|(i, _)| *i == imp);
+            (k.and_then(|k| instr[k]), med(imp))
+        }));
         for (k, (imp, s)) in impls.iter().enumerate() {
             let sps = steps_per_second(s.as_ref(), &x0, method);
             let ratio = match (instr[k], generated) {
@@ -328,10 +336,44 @@ fn main() {
         }
     }
     report.line("");
+    summary_table(&mut report, &summary);
+    report.line("");
     compile_tables(&mut report, &interp_saving);
     report.line("");
     startup(&mut report);
     report.finish();
+}
+
+/// Generated code, JIT and interpreter side by side: callgrind instructions per closed-loop rhs
+/// and their ratios to the generated code's, next to the wall-clock medians.
+fn summary_table(report: &mut Report, summary: &[[(Option<f64>, Option<f64>); 3]]) {
+    report.line(
+        "Per closed-loop rhs, side by side: instructions (callgrind, as above) and ns (median of \
+         the interleaved rounds above). No generated file for N = 12 is committed (it is 0.9 MB \
+         of Rust), so its ratio has no denominator.",
+    );
+    report.line("");
+    report.line(
+        "| system | generated instructions | JIT instructions | interpreter instructions | JIT ÷ generated | interpreter ÷ generated | generated ns | JIT ns | interpreter ns |",
+    );
+    report.line("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for (&(name, ..), row) in SYSTEMS.iter().zip(summary) {
+        let [(gi, gn), (ji, jn), (ii, inn)] = *row;
+        let count = |x: Option<f64>| fmt_opt(x, |v| format!("{v:.0}"));
+        let ns = |x: Option<f64>| fmt_opt(x, |v| format!("{v:.1}"));
+        let ratio = |a: Option<f64>| fmt_opt(a.zip(gi).map(|(a, g)| a / g), |r| format!("{r:.2}×"));
+        report.line(&format!(
+            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            count(gi),
+            count(ji),
+            count(ii),
+            ratio(ji),
+            ratio(ii),
+            ns(gn),
+            ns(jn),
+            ns(inn)
+        ));
+    }
 }
 
 /// What compiling costs: the closed loop's blocks and every block, wall and callgrind, with the
@@ -362,7 +404,8 @@ fn compile_tables(report: &mut Report, interp_saving: &[Option<f64>]) {
         };
         let (ms_loop, ms_all) = (timed(&blocks), timed(&BlockKind::ALL));
         let instr = |scope: &str| {
-            if callgrind_this(si) {
+            // Every block of N = 12 compiles for 20 s; under valgrind that is most of an hour.
+            if callgrind_this(si) && (si < 3 || scope == "loop") {
                 fmt_opt(compile_instructions(si, scope, Settings::default()), |x| {
                     format!("{x:.3e}")
                 })

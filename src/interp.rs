@@ -254,7 +254,8 @@ impl TapeSystem {
 impl TapeSystem {
     /// The fully actuated closed-loop rhs through its native code: what [`System::rhs_at`]
     /// computes through the evaluator (the same values, the same errors), from the state's
-    /// slices as they are.
+    /// slices as they are. (On a non-finite result `v_dot` and `z_dot` hold it, where the
+    /// evaluator's path leaves them as they were; either way the call fails.)
     #[allow(clippy::too_many_arguments)] // System::rhs_at's arguments, and the code.
     fn native_rhs(
         &self,
@@ -279,18 +280,15 @@ impl TapeSystem {
             &[],
             time,
         ]);
-        let mut s = self.scratch.borrow_mut();
-        let out = &mut s.1;
-        code.eval_groups(&groups, out).map_err(to_system_error)?;
-        let n = v.len();
-        let (vs, zs) = out[..2 * n].split_at(n);
-        if !vs.iter().chain(zs).all(|x| x.is_finite()) {
+        // Straight into `v_dot` and `z_dot`, the code testing that they are finite.
+        let finite = code
+            .eval_split(&groups, v_dot, z_dot)
+            .map_err(to_system_error)?;
+        if !finite {
             return Err(SystemError::NonFinite {
                 what: BlockKind::Rhs.name(),
             });
         }
-        v_dot.copy_from_slice(vs);
-        z_dot.copy_from_slice(zs);
         Ok(())
     }
 

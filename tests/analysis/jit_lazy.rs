@@ -230,3 +230,38 @@ fn threads_sharing_an_evaluator_compile_each_block_once() {
         "retried a refused block"
     );
 }
+
+#[test]
+fn by_default_a_block_compiles_after_its_own_break_even_count() {
+    let (u, s) = (
+        model("specs/unicycle.nhpid"),
+        model("specs/spherical_robot.nhpid"),
+    );
+    let systems = [&u, &s].map(|m| TapeSystem::with_backend(m, Backend::Jit).unwrap());
+    let threshold = |t: &TapeSystem| t.evaluator().hot_after(BlockKind::Rhs).unwrap();
+    for t in &systems {
+        let view = t.evaluator().block_view(BlockKind::Rhs).unwrap();
+        assert_eq!(threshold(t), nhpid_jit::hot_after(&view));
+        assert!(threshold(t) >= nhpid_jit::MIN_CALLS);
+    }
+    let ops =
+        |t: &TapeSystem| nhpid_jit::block_ops(&t.evaluator().block_view(BlockKind::Rhs).unwrap());
+    // The sphere's rhs is the larger block: it compiles sooner.
+    assert!(ops(&systems[1]) > ops(&systems[0]));
+    assert!(threshold(&systems[1]) < threshold(&systems[0]));
+    let sphere = &systems[1];
+    let x = initial_state(s.system());
+    for _ in 0..threshold(sphere) {
+        rhs(sphere, &x.q, &x.v, &x.z);
+    }
+    assert!(sphere.evaluator().compiled_blocks().is_empty());
+    assert!(sphere.direct_blocks().is_empty());
+    rhs(sphere, &x.q, &x.v, &x.z);
+    assert_eq!(sphere.evaluator().compiled_blocks(), vec![BlockKind::Rhs]);
+    assert_eq!(sphere.direct_blocks(), vec![BlockKind::Rhs]);
+    let interp = TapeSystem::with_backend(&s, Backend::Interpreter).unwrap();
+    assert_eq!(
+        rhs(sphere, &x.q, &x.v, &x.z),
+        rhs(&interp, &x.q, &x.v, &x.z)
+    );
+}

@@ -181,15 +181,43 @@ impl<'e, 'a, 'b> BlockLowering<'e, 'a, 'b> {
         })
     }
 
-    /// Lowers `view` (the top-level block) and stores its outputs; `None` on a malformed view.
-    pub(crate) fn top(&mut self, view: &BlockView, outputs: Value) -> Option<()> {
+    /// Lowers `view` (the top-level block) and stores its outputs, the first
+    /// `view.first_output_len` at `first`, the rest at `rest`; returns 0, or
+    /// [`crate::NON_FINITE`] when an output is not finite (the outputs written all the same).
+    /// `None` on a malformed view.
+    pub(crate) fn top(&mut self, view: &BlockView, first: Value, rest: Value) -> Option<()> {
         let identity: Vec<usize> = (0..view.inputs.iter().map(|(_, n)| n).sum()).collect();
         let outs = self.block(view, identity)?;
+        let split = view.first_output_len.min(outs.len());
+        // Σ (v − v) is +0 when every output is finite and NaN otherwise (`∞ − ∞` and NaN − NaN
+        // are NaN): two instructions per output, one comparison at the end.
+        let mut nan_if_any = None;
         for (i, v) in outs.into_iter().enumerate() {
-            store(&mut self.e.b, outputs, i, v)?;
+            if i < split {
+                store(&mut self.e.b, first, i, v)?;
+            } else {
+                store(&mut self.e.b, rest, i - split, v)?;
+            }
+            let d = self.e.b.ins().fsub(v, v);
+            nan_if_any = Some(match nan_if_any {
+                None => d,
+                Some(acc) => self.e.b.ins().fadd(acc, d),
+            });
         }
         let ok = self.e.b.ins().iconst(types::I32, 0);
-        self.e.b.ins().return_(&[ok]);
+        let code = match nan_if_any {
+            Some(acc) => {
+                let finite = self.e.b.ins().fcmp(FloatCC::Ordered, acc, acc);
+                let flag = self
+                    .e
+                    .b
+                    .ins()
+                    .iconst(types::I32, i64::from(crate::NON_FINITE));
+                self.e.b.ins().select(finite, ok, flag)
+            }
+            None => ok,
+        };
+        self.e.b.ins().return_(&[code]);
         self.e.b.switch_to_block(self.fail);
         self.e.b.seal_block(self.fail);
         let code = self.e.b.block_params(self.fail)[0];

@@ -37,7 +37,7 @@ mod libcalls;
 mod lower;
 mod threshold;
 
-pub use threshold::{block_ops, hot_after, hot_after_ops};
+pub use threshold::{MIN_CALLS, block_ops, hot_after, hot_after_ops};
 
 use cranelift_codegen::ir::{AbiParam, InstBuilder, types};
 use cranelift_codegen::settings::{self, Configurable};
@@ -208,8 +208,9 @@ impl Compiler {
         let mut jit = self.module()?;
         let ptr = jit.module.target_config().pointer_type();
         let sig = &mut jit.ctx.func.signature;
-        sig.params.push(AbiParam::new(ptr));
-        sig.params.push(AbiParam::new(ptr));
+        for _ in 0..3 {
+            sig.params.push(AbiParam::new(ptr));
+        }
         sig.returns.push(AbiParam::new(types::I32));
         let id = jit
             .module
@@ -217,11 +218,12 @@ impl Compiler {
             .map_err(err)?;
         let whats = {
             let mut b = FunctionBuilder::new(&mut jit.ctx.func, &mut jit.fctx);
-            let (inputs, outputs) = lower::entry(&mut b);
+            let params = lower::entry_params(&mut b);
+            let (inputs, first, rest) = (params[0], params[1], params[2]);
             let mut e = lower::Emitter::new(b, &mut jit.module, &jit.libcalls);
             let lowered =
                 block::BlockLowering::new(&mut e, inputs, ptr, view.inputs).and_then(|mut l| {
-                    l.top(view, outputs)?;
+                    l.top(view, first, rest)?;
                     Some(std::mem::take(&mut l.whats))
                 });
             // A malformed view leaves the function unfinished; it is dropped, never defined.
@@ -252,6 +254,7 @@ impl Compiler {
             code: unsafe { std::mem::transmute::<*const u8, BlockFn>(p) },
             groups: view.inputs.to_vec(),
             n_outputs: view.outputs.output_len(),
+            split: view.first_output_len.min(view.outputs.output_len()),
             whats,
             _owner: owner,
         })
@@ -267,9 +270,13 @@ impl Compiler {
     }
 }
 
-/// The signature of a compiled block: a pointer to one [`RawGroup`] per [`InputGroup`], the
-/// outputs; 0, the failing factorisation's code or [`LENGTH_ERROR`] + a group returned.
-type BlockFn = extern "C" fn(*const RawGroup, *mut f64) -> u32;
+/// The signature of a compiled block: a pointer to one [`RawGroup`] per [`InputGroup`], where
+/// its first output goes, where the rest go; 0, [`NON_FINITE`], the failing factorisation's code
+/// or [`LENGTH_ERROR`] + a group returned.
+type BlockFn = extern "C" fn(*const RawGroup, *mut f64, *mut f64) -> u32;
+
+/// The return code of a block whose outputs (all written) are not all finite.
+pub(crate) const NON_FINITE: u32 = 1 << 20;
 
 /// How many input groups there are: the compiled code indexes its argument by `InputGroup`.
 pub const INPUT_GROUPS: usize = nhpid_model::INPUT_GROUPS;
@@ -338,6 +345,8 @@ pub struct BlockCode {
     /// The input groups the block reads, with their lengths, in slot order.
     groups: Vec<(InputGroup, usize)>,
     n_outputs: usize,
+    /// The length of the block's first output ([`BlockView::first_output_len`]).
+    split: usize,
     /// The `what` of each factorisation, by error code − 1.
     whats: Vec<&'static str>,
     _owner: Arc<CodeOwner>,
@@ -361,21 +370,73 @@ impl BlockCode {
     /// If `outputs` is shorter than the block's.
     #[inline]
     pub fn eval_groups(&self, groups: &Groups, outputs: &mut [f64]) -> Result<(), EvalError> {
-        self.call(&groups.raw, outputs).map_err(|e| match e {
-            Failure::Singular(what) => EvalError::Singular { what },
-            Failure::Length(g) => {
-                let &(group, expected) = self
-                    .groups
-                    .iter()
-                    .find(|(h, _)| *h as usize == g)
-                    .expect("the code names a group the block reads");
-                EvalError::InputLength {
-                    group,
-                    got: groups.raw[g].len,
-                    expected,
-                }
-            }
-        })
+        assert!(
+            outputs.len() >= self.n_outputs,
+            "block called with {} outputs, needs {}",
+            outputs.len(),
+            self.n_outputs
+        );
+        let (first, rest) = outputs.split_at_mut(self.split);
+        self.eval_split(groups, first, rest).map(|_finite| ())
+    }
+
+    /// [`BlockCode::eval_groups`] with the block's first output ([`BlockView::first_output_len`]
+    /// values: `v_dot` of the rhs) written to `first` and the rest to `rest`; `Ok(false)` when an
+    /// output is not finite (all of them written all the same), which spares a caller that needs
+    /// finite values a pass over them.
+    ///
+    /// # Panics
+    /// If `first` or `rest` is shorter than its part of the outputs.
+    #[inline]
+    pub fn eval_split(
+        &self,
+        groups: &Groups,
+        first: &mut [f64],
+        rest: &mut [f64],
+    ) -> Result<bool, EvalError> {
+        assert!(
+            first.len() >= self.split && rest.len() >= self.n_outputs - self.split,
+            "block called with {} + {} outputs, needs {} + {}",
+            first.len(),
+            rest.len(),
+            self.split,
+            self.n_outputs - self.split
+        );
+        // SAFETY: `code` was compiled by `Compiler::compile_block` from a view whose input
+        // groups are `groups`; the code first checks that each group it reads has the view's
+        // length (returning `LENGTH_ERROR` + the group otherwise, having loaded nothing), then
+        // reads group `g` at `groups.raw[g].ptr[..groups.raw[g].len]` only, and writes
+        // `first[..split]` and `rest[..n_outputs - split]` only (both checked above);
+        // everything else lives in registers or Cranelift's own stack frame. The code stays
+        // mapped while `_owner` lives and calls only the `extern "C"` functions of `libcalls`.
+        let code = (self.code)(groups.raw.as_ptr(), first.as_mut_ptr(), rest.as_mut_ptr());
+        match code {
+            0 => Ok(true),
+            NON_FINITE => Ok(false),
+            c if c >= LENGTH_ERROR => Err(self.length_error(groups, (c - LENGTH_ERROR) as usize)),
+            c => Err(EvalError::Singular {
+                what: self
+                    .whats
+                    .get(c as usize - 1)
+                    .copied()
+                    .unwrap_or("native block"),
+            }),
+        }
+    }
+
+    /// The interpreter's error for group `g` of another length than the block reads.
+    #[cold]
+    fn length_error(&self, groups: &Groups, g: usize) -> EvalError {
+        let &(group, expected) = self
+            .groups
+            .iter()
+            .find(|(h, _)| *h as usize == g)
+            .expect("the code names a group the block reads");
+        EvalError::InputLength {
+            group,
+            got: groups.raw[g].len,
+            expected,
+        }
     }
 
     /// Evaluates into `outputs`; `inputs` holds one slice per input group of the block's view,
@@ -392,42 +453,14 @@ impl BlockCode {
             inputs.len(),
             self.groups.len(),
         );
-        let mut groups = [RawGroup::of(&[]); INPUT_GROUPS];
+        let mut by_group: [&[f64]; INPUT_GROUPS] = [&[]; INPUT_GROUPS];
         for (&(g, _), s) in self.groups.iter().zip(inputs) {
-            groups[g as usize] = RawGroup::of(s);
+            by_group[g as usize] = s;
         }
-        match self.call(&groups, outputs) {
+        match self.eval_groups(&Groups::new(by_group), outputs) {
             Ok(()) => Ok(()),
-            Err(Failure::Singular(what)) => Err(what),
-            Err(Failure::Length(g)) => panic!("input group {g:?} of the wrong length"),
-        }
-    }
-
-    #[inline]
-    fn call(&self, groups: &[RawGroup; INPUT_GROUPS], outputs: &mut [f64]) -> Result<(), Failure> {
-        assert!(
-            outputs.len() >= self.n_outputs,
-            "block called with {} outputs, needs {}",
-            outputs.len(),
-            self.n_outputs
-        );
-        // SAFETY: `code` was compiled by `Compiler::compile_block` from a view whose input
-        // groups are `groups`; the code first checks that each group it reads has the view's
-        // length (returning `LENGTH_ERROR` + the group otherwise, having loaded nothing), then
-        // reads group `g` at `groups[g].ptr[..groups[g].len]` only, and writes
-        // `outputs[..n_outputs]` only (checked above); everything else lives in registers or
-        // Cranelift's own stack frame. The code stays mapped while `_owner` lives and calls only
-        // the `extern "C"` functions of `libcalls`.
-        let code = (self.code)(groups.as_ptr(), outputs.as_mut_ptr());
-        match code {
-            0 => Ok(()),
-            c if c >= LENGTH_ERROR => Err(Failure::Length((c - LENGTH_ERROR) as usize)),
-            c => Err(Failure::Singular(
-                self.whats
-                    .get(c as usize - 1)
-                    .copied()
-                    .unwrap_or("native block"),
-            )),
+            Err(EvalError::Singular { what }) => Err(what),
+            Err(e) => panic!("{e}"),
         }
     }
 
@@ -435,13 +468,6 @@ impl BlockCode {
     pub fn output_len(&self) -> usize {
         self.n_outputs
     }
-}
-
-/// Why a compiled block returned early.
-enum Failure {
-    Singular(&'static str),
-    /// The group of this index has another length than the block reads.
-    Length(usize),
 }
 
 /// Collects tapes and compiles them into one module.

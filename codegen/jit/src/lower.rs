@@ -48,13 +48,19 @@ impl TapeInputs for FromPointer {
     }
 }
 
-/// Starts the function at its entry block; its two pointer parameters.
+/// Starts the function at its entry block; its first two pointer parameters.
 pub(crate) fn entry(b: &mut FunctionBuilder) -> (Value, Value) {
+    let params = entry_params(b);
+    (params[0], params[1])
+}
+
+/// Starts the function at its entry block; its parameters.
+pub(crate) fn entry_params(b: &mut FunctionBuilder) -> Vec<Value> {
     let entry = b.create_block();
     b.append_block_params_for_function_params(entry);
     b.switch_to_block(entry);
     b.seal_block(entry);
-    (b.block_params(entry)[0], b.block_params(entry)[1])
+    b.block_params(entry).to_vec()
 }
 
 /// `base[index]` as an `f64` load.

@@ -3,22 +3,25 @@
 //! as the compile costs in per-call savings never spends more than twice the best choice made
 //! with hindsight, whatever the run's length.
 //!
-//! Both sides are estimated from the block's size in operations ([`block_ops`]): the compile
-//! costs a fixed part (a module, its function, finalising executable pages) plus a part per
-//! operation; a native call saves a part per operation (the interpreter's dispatch, register
-//! file and factorisation loops). The fixed part dominates a small block, so a small block waits
-//! longer than a large one: the threshold falls as the block grows, towards the ratio of the
-//! per-operation parts. The constants are `examples/bench_simulate.rs`'s measurements on the
-//! shipped models (its compile table: compile ms and interpreter − JIT ns per rhs by model).
+//! Both sides grow with the block's size in operations ([`block_ops`]), and not alike: the
+//! compile has a fixed part (a module, its function, finalising executable pages) that dominates
+//! a small block, and the interpreter's cost per operation grows with the block (its register
+//! file, its factorisation loops), so a native call saves relatively more on a large block. The
+//! ratio, the break-even count of calls, falls with the size; `examples/bench_simulate.rs`
+//! measures it per model (its compile table: closed-loop compile ÷ (interpreter − JIT) per rhs),
+//! from 1818 calls for the unicycle's 64-operation rhs to 164 for the N = 12 trailer's 3842.
+//! The estimate is the power law through those two ends, `K · ops^(−α)`, so a block is compiled
+//! after about its own break-even count: never more calls for a larger block, and never fewer than
+//! [`MIN_CALLS`] (a block evaluated a handful of times is not worth a module).
 
 use nhpid_model::{BlockView, StepView};
 
-/// The fixed part of a block's compile, ns.
-const COMPILE_FIXED_NS: f64 = 200_000.0;
-/// The compile's part per operation, ns.
-const COMPILE_NS_PER_OP: f64 = 1_000.0;
-/// What a native call saves over the interpreter per operation, ns.
-const SAVING_NS_PER_OP: f64 = 5.0;
+/// `K` of `K · ops^(−α)`: the break-even calls of a one-operation block.
+const K: f64 = 21_000.0;
+/// `α` of `K · ops^(−α)`: ln(1818 / 164) / ln(3842 / 64).
+const ALPHA: f64 = 0.588;
+/// The fewest interpreted calls before a compile.
+pub const MIN_CALLS: u32 = 16;
 
 /// The block's size: its tapes' instructions and outputs, its unrolled LU factorisations
 /// (`dim³`), solves (`dim²`) and products (`rows · cols`), and the blocks it calls.
@@ -40,15 +43,13 @@ pub fn block_ops(view: &BlockView) -> usize {
     steps + view.outputs.instrs().len() + view.outputs.output_len()
 }
 
-/// Interpreted calls of `view` before it is compiled: the estimated compile time over the
-/// estimated saving per call, rounded up.
+/// Interpreted calls of `view` before it is compiled: its estimated break-even count.
 pub fn hot_after(view: &BlockView) -> u32 {
     hot_after_ops(block_ops(view))
 }
 
 /// [`hot_after`] for a block of `ops` operations: never increasing in `ops`.
 pub fn hot_after_ops(ops: usize) -> u32 {
-    let ops = ops.max(1) as f64;
-    let calls = (COMPILE_FIXED_NS + COMPILE_NS_PER_OP * ops) / (SAVING_NS_PER_OP * ops);
-    calls.ceil().min(f64::from(u32::MAX)) as u32
+    let calls = K * (ops.max(1) as f64).powf(-ALPHA);
+    (calls.ceil() as u32).max(MIN_CALLS)
 }

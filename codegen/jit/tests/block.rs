@@ -6,8 +6,10 @@
 //!
 //! CI runs a small number of cases; `NHPID_PROPTEST_CASES` sets more for a local run.
 
-use nhpid_jit::{Compiler, Settings};
-use nhpid_model::{BlockKind, BlockView, InputGroup, Source, StepView, reference_solve};
+use nhpid_jit::{Compiler, Groups, Settings};
+use nhpid_model::{
+    BlockInputs, BlockKind, BlockView, EvalError, InputGroup, Source, StepView, reference_solve,
+};
 use nhpid_sym::{Ctx, Id, Program, SymbolKind, Tape};
 use proptest::prelude::*;
 
@@ -86,6 +88,8 @@ impl SolveBlock {
                 },
             ],
             outputs: &self.outputs,
+            // `x` to the first buffer, `M x` and `Mᵀ x` to the second.
+            first_output_len: k,
             pivot_tolerance: nhpid_model::PIVOT_TOLERANCE,
         }
     }
@@ -224,4 +228,70 @@ fn every_setting_compiles_the_same_bits() {
             check(&compiler, &blocks, &m, &b);
         }
     }
+}
+
+#[test]
+fn split_outputs_length_errors_and_the_finite_flag() {
+    let compiler = Compiler::new(Settings::default()).unwrap();
+    let block = SolveBlock::new(3);
+    let code = compiler.compile_block(&block.view()).expect("compiles");
+    let m = [2.0, 1.0, 0.5, -1.0, 3.0, 1.0, 0.25, 1.0, 4.0];
+    let run = |b: [f64; 3]| {
+        let input: Vec<f64> = m.iter().chain(&b).copied().collect();
+        let inputs = BlockInputs {
+            config: &input,
+            ..Default::default()
+        };
+        let mut whole = vec![0.0; 9];
+        code.eval_inputs(&inputs, &mut whole).expect("regular");
+        let (mut first, mut rest) = ([7.0; 3], [7.0; 6]);
+        let mut by_group = inputs.by_group();
+        by_group[InputGroup::Config as usize] = &input;
+        let finite = code
+            .eval_split(&Groups::new(by_group), &mut first, &mut rest)
+            .expect("regular");
+        let split: Vec<u64> = first.iter().chain(&rest).map(|x| x.to_bits()).collect();
+        let joined: Vec<u64> = whole.iter().map(|x| x.to_bits()).collect();
+        assert_eq!(split, joined, "b = {b:?}");
+        assert!(same(&whole, &expected(3, &m, &b).unwrap()), "b = {b:?}");
+        finite
+    };
+    assert!(run([0.3, -0.7, 1.1]));
+    assert!(!run([f64::NAN, 0.0, 1.0]));
+    assert!(!run([f64::INFINITY, 0.0, 1.0]));
+    // A group of another length: the interpreter's error, nothing written.
+    let short = [1.0; 11];
+    let mut out = [7.0; 9];
+    let err = code.eval_inputs(
+        &BlockInputs {
+            config: &short,
+            ..Default::default()
+        },
+        &mut out,
+    );
+    assert_eq!(
+        err,
+        Err(EvalError::InputLength {
+            group: InputGroup::Config,
+            got: 11,
+            expected: 12
+        })
+    );
+    assert!(out.iter().all(|&x| x == 7.0));
+}
+
+#[test]
+fn the_compile_threshold_never_grows_with_the_block() {
+    let mut last = u32::MAX;
+    for ops in (1..20_000).step_by(7) {
+        let t = nhpid_jit::hot_after_ops(ops);
+        assert!(t <= last, "{ops} operations: {t} after {last}");
+        last = t;
+    }
+    assert!(nhpid_jit::hot_after_ops(1) > nhpid_jit::hot_after_ops(100_000));
+    // On real blocks: the larger LU compiles no later than the smaller.
+    let (small, large) = (SolveBlock::new(1), SolveBlock::new(6));
+    let (small, large) = (small.view(), large.view());
+    assert!(nhpid_jit::block_ops(&large) > nhpid_jit::block_ops(&small));
+    assert!(nhpid_jit::hot_after(&large) < nhpid_jit::hot_after(&small));
 }

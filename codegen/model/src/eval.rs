@@ -183,6 +183,8 @@ struct Compiled {
     matrix_shapes: Vec<(usize, usize)>,
     outputs: Tape,
     output_len: usize,
+    /// The length of the block's first output (`v_dot` of the rhs).
+    first_output_len: usize,
     /// The block's native code, once a [`KernelCompiler`] has compiled it.
     native: Native,
 }
@@ -339,6 +341,7 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
         matrix_shapes,
         outputs: Tape::from_program(&p),
         output_len: outs.len(),
+        first_output_len: block.outputs.first().map_or(0, |o| o.exprs.len()),
         native: Native::default(),
     })
 }

@@ -48,6 +48,9 @@ pub struct BlockView<'a> {
     pub steps: Vec<StepView<'a>>,
     /// The outputs: reads `slots[..outputs.input_len()]`.
     pub outputs: &'a Tape,
+    /// How many of the outputs make up the block's first output (`v_dot` of the rhs, whose
+    /// second is `z_dot`): a caller may want the two parts in buffers of their own.
+    pub first_output_len: usize,
     /// A pivot is singular when `!(|pivot| > pivot_tolerance · max |entry|)`.
     pub pivot_tolerance: f64,
 }
@@ -215,6 +218,7 @@ impl Evaluator {
             slots: b.slots,
             steps,
             outputs: &b.outputs,
+            first_output_len: b.first_output_len,
             pivot_tolerance: PIVOT_TOLERANCE,
         }
     }
