@@ -4,12 +4,13 @@
    (`Controller._time_rust_updates`, the same `controller_step` and clamp): nanoseconds per call,
    medians over interleaved rounds (each round times both, so machine load hits both alike).
    With `--callgrind`, also instructions per call: this script under
-   `valgrind --tool=callgrind` for two call counts, the difference over the extra calls.
+   `valgrind --tool=callgrind`, counting only inside the extension's `update` method (Python)
+   and inside the Rust loop (Rust), over the number of calls.
 2. The unicycle's 30 s run: `nhpid.load` + `s.simulate()` against the `nhpid simulate` process,
    and `s.simulate()` alone against the integration time the command reports, medians of
-   interleaved rounds. With `--callgrind`, also instructions: one `s.simulate()` (the
-   difference of two calls and one) against the command's `closed_loop` (the part its reported
-   time covers, counted with callgrind's `--toggle-collect`).
+   interleaved rounds. With `--callgrind`, also instructions: one `s.simulate()` (inside the
+   extension's `simulate` method) against the command's `closed_loop` (the part its reported
+   time covers), both counted with callgrind's `--toggle-collect`.
 
     python python/bench/bench_python.py [--rounds 15] [--cli target/release/nhpid]
         [--callgrind] [--markdown docs/perf/python.md]
@@ -34,12 +35,17 @@ import nhpid
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 UNICYCLE = str(ROOT / "specs" / "unicycle.nhpid")
 CALLS = 2000
+# Calls made before anything is measured: more than the evaluations after which the JIT
+# compiles a block (`HOT_AFTER` in `src/interp/backend.rs`), so every figure is the compiled
+# code's, as in a long-running loop.
+WARM_UP = 10_000
 
 
 def controller_rounds(rounds):
     s = nhpid.load(UNICYCLE)
     ctl = s.controller()
     q, v = np.array([0.3, -0.2, 0.5]), np.array([0.1, 0.2, -0.3])
+    ctl._time_rust_updates(q, v, 0.01, WARM_UP)
     py, rust = [], []
     for _ in range(rounds):
         rust.append(ctl._time_rust_updates(q, v, 0.01, CALLS) / CALLS)
@@ -84,13 +90,25 @@ def callgrind(*command, toggle=None):
         return int(re.search(r"^(?:summary|totals): (\d+)", text, re.M).group(1))
 
 
-def callgrind_per_call(mode, count):
-    """Instructions per call of `mode` (this script's `--count` modes): the difference of
-    `2 count` and `count` calls over `count`, so start-up and first-call costs cancel."""
-    def run(n):
-        return callgrind(sys.executable, __file__, "--count", mode, str(n))
+# The functions whose inclusive instructions each `--count` mode measures. Counting inside
+# them, not the whole process, keeps out start-up and the spec's model build, whose instruction
+# counts vary from run to run (hash seeds, allocation addresses) by more than thousands of calls
+# cost: differences of whole runs were not reliable.
+TOGGLE = {
+    "python": "*Controller::__pymethod_update__*",
+    "rust": "*Controller::_time_rust_updates*",
+    "simulate": "*System::__pymethod_simulate__*",
+}
 
-    return (run(2 * count) - run(count)) / count
+
+def callgrind_per_call(mode, count):
+    """Instructions per call of `mode` (this script's `--count` modes), counted inside
+    `TOGGLE[mode]` only."""
+    total = callgrind(sys.executable, __file__, "--count", mode, str(count),
+                      toggle=TOGGLE[mode])
+    if total == 0:
+        raise SystemExit(f"callgrind counted nothing inside {TOGGLE[mode]}: symbol renamed?")
+    return total / count
 
 
 def callgrind_cli_integration(cli):
@@ -108,9 +126,13 @@ def count_mode(mode, count):
         return
     ctl = s.controller()
     q, v = np.array([0.3, -0.2, 0.5]), np.array([0.1, 0.2, -0.3])
+    # Each mode warms up through the other's function, which its toggle does not count.
     if mode == "rust":
+        for _ in range(WARM_UP):
+            ctl.update(q, v, 0.01)
         ctl._time_rust_updates(q, v, 0.01, count)
     else:
+        ctl._time_rust_updates(q, v, 0.01, WARM_UP)
         for _ in range(count):
             ctl.update(q, v, 0.01)
 
@@ -170,9 +192,17 @@ def main():
             "from Python, reading `q` and `v` in place and the two numpy results written where "
             "Python receives them. `s.simulate()` also parses its keywords with the command "
             "line's parser (built once a process), computes where the run comes to rest and "
-            "builds the arrays; the command prints its report instead. Instructions per call "
-            "are differences of two callgrind runs (`2n` and `n` calls), so start-up and "
-            "first-call costs cancel.\n"
+            "builds the arrays; the command prints its report instead.\n"
+            + (
+                "\nInstructions are callgrind's, counted only inside one function "
+                "(`--toggle-collect`): the extension's `update` method for the Python column "
+                "(the conversion of `q` and `v`, the update, the two arrays; not CPython's own "
+                "dispatch of the call), the Rust loop for the Rust column, the extension's "
+                "`simulate` method and the command's `closed_loop` for the run, over the number "
+                "of calls.\n"
+                if args.callgrind
+                else ""
+            )
         )
         pathlib.Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
         pathlib.Path(args.markdown).write_text(doc)
