@@ -25,7 +25,7 @@ include!("generated/ntrailer_3.rs");
 #[path = "bench_support/mod.rs"]
 mod bench_support;
 
-use bench_support::{Report, callgrind_instructions, callgrind_instructions_of, median};
+use bench_support::{Report, callgrind_instructions_in, callgrind_instructions_of, median};
 use nhpid::interp::{Backend, JitOptions, TapeSystem, initial_state};
 use nhpid::runtime::reference::{HandSphere, HandUnicycle};
 use nhpid::runtime::{Method, SimOptions, State, System, simulate};
@@ -104,6 +104,13 @@ fn passes(sys: &dyn System, batch: &[State], n: usize) {
     }
 }
 
+/// [`passes`], the loop callgrind counts (`--toggle-collect`): kept out of line so that it has a
+/// name of its own.
+#[inline(never)]
+fn measured_passes(sys: &dyn System, batch: &[State], n: usize) {
+    passes(sys, batch, n);
+}
+
 /// Steps per second of a fixed-step method over 10 s at `dt = 1e-3`, best of 3.
 fn steps_per_second(sys: &dyn System, x0: &State, method: Method) -> f64 {
     let opts = SimOptions::new(10.0)
@@ -119,11 +126,15 @@ fn steps_per_second(sys: &dyn System, x0: &State, method: Method) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Instructions per rhs call: callgrind at two pass counts, differenced.
+/// Instructions per rhs call: callgrind inside the measured loop at two pass counts,
+/// differenced.
 fn rhs_instructions(sys: usize, imp: &str, batch: usize) -> Option<f64> {
     let (small, large) = (4usize, 24usize);
     let count = |p: usize| {
-        callgrind_instructions(&["--rhs".into(), sys.to_string(), imp.into(), p.to_string()])
+        callgrind_instructions_in(
+            "bench_simulate::measured_passes",
+            &["--rhs".into(), sys.to_string(), imp.into(), p.to_string()],
+        )
     };
     let (a, b) = (count(small)?, count(large)?);
     Some((b as f64 - a as f64) / ((large - small) * batch) as f64)
@@ -215,6 +226,7 @@ fn hot_after_max(loaded: &nhpid::load::Loaded) -> u32 {
 }
 
 /// Wall time of compiling `blocks` with `settings`, one module per block as the JIT does.
+#[inline(never)]
 fn compile_ms(eval: &Evaluator, blocks: &[BlockKind], settings: Settings) -> f64 {
     let t = Instant::now();
     let compiler = nhpid_jit::Compiler::new(settings).expect("host supported");
@@ -226,11 +238,15 @@ fn compile_ms(eval: &Evaluator, blocks: &[BlockKind], settings: Settings) -> f64
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// Callgrind's count of compiling `scope` (`loop`, `all`) minus building the evaluator alone.
+/// Callgrind's count inside [`compile_ms`] compiling `scope` (`loop`, `all`) minus setting up
+/// the code generator alone.
 fn compile_instructions(sys: usize, scope: &str, settings: Settings) -> Option<f64> {
     let name = settings_name(settings).replace(", ", "-");
     let count = |sc: &str| {
-        callgrind_instructions(&["--compile".into(), sys.to_string(), sc.into(), name.clone()])
+        callgrind_instructions_in(
+            "bench_simulate::compile_ms",
+            &["--compile".into(), sys.to_string(), sc.into(), name.clone()],
+        )
     };
     Some(count(scope)? as f64 - count("none")? as f64)
 }
@@ -246,7 +262,7 @@ fn main() {
         // Past the JIT's thresholds first, so that both counts include the compile.
         let warm = hot_after_max(&loaded);
         passes(s.as_ref(), &batch, 1 + warm as usize / batch.len());
-        passes(s.as_ref(), &batch, n);
+        measured_passes(s.as_ref(), &batch, n);
         return;
     }
     if let Some(at) = args.iter().position(|a| a == "--compile") {
@@ -265,13 +281,16 @@ fn main() {
     }
     let mut report = Report::new(
         "Closed-loop rhs: generated code, JIT, interpreter",
-        "`cargo run --release --example bench_simulate -- --markdown docs/perf/bench_simulate.md`. \
-         ns per closed-loop rhs: median over 15 interleaved rounds (each round times every \
+        &format!(
+            "`cargo run --release --example bench_simulate -- {}--markdown docs/perf/bench_simulate.md`. {}",
+            if callgrind_this(3) { "--n12 " } else { "" },
+            "ns per closed-loop rhs: median over 15 interleaved rounds (each round times every \
          implementation once over a fixed batch of states along a run); instructions per rhs: \
-         callgrind, the difference of 24 and 4 passes over the batch after a warm-up past the JIT's threshold (N = 12 only with `--n12`); steps/s: best of 3 runs of \
+         callgrind inside the measured loop only (`--toggle-collect`; the model's build varies from run to run), the difference of 24 and 4 passes over the batch after a warm-up past the JIT's threshold (N = 12 only with `--n12`); steps/s: best of 3 runs of \
          10 s at dt = 1e-3 (rk4, lie4 on the sphere). The JIT compiles each block on its own when it becomes hot; \
          the compile tables below time that per block. Once the closed loop's rhs block is compiled, `TapeSystem::rhs` \
-         calls its native code directly with the state's slices (no evaluator, counter or copy in between).",
+         calls its native code directly with the state's slices (no evaluator, counter or copy in between)."
+        ),
     );
     report.line(
         "| system | implementation | rhs ns/call | instructions/rhs | vs generated | steps/s |",

@@ -15,10 +15,26 @@ pub fn callgrind_instructions(args: &[String]) -> Option<u64> {
     callgrind_instructions_of(&std::env::current_exe().ok()?, args)
 }
 
+/// Instructions callgrind counts inside the function `toggle` (and what it calls) when this
+/// executable runs with `args`: what the rest of the run does (building a model, whose hash
+/// maps iterate in a different order on every run) does not blur the count.
+pub fn callgrind_instructions_in(toggle: &str, args: &[String]) -> Option<u64> {
+    callgrind_run(
+        &std::env::current_exe().ok()?,
+        &[format!("--toggle-collect={toggle}")],
+        args,
+    )
+}
+
 /// Instructions callgrind counts for `exe` run with `args` (`None` without valgrind).
 pub fn callgrind_instructions_of(exe: &std::path::Path, args: &[String]) -> Option<u64> {
+    callgrind_run(exe, &[], args)
+}
+
+fn callgrind_run(exe: &std::path::Path, options: &[String], args: &[String]) -> Option<u64> {
     let out = std::process::Command::new("valgrind")
         .args(["--tool=callgrind", "--callgrind-out-file=/dev/null"])
+        .args(options)
         .arg(exe)
         .args(args)
         .output()

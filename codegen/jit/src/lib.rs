@@ -37,7 +37,7 @@ mod libcalls;
 mod lower;
 mod threshold;
 
-pub use threshold::{MIN_CALLS, block_ops, hot_after, hot_after_ops};
+pub use threshold::{MAX_CALLS, MIN_CALLS, block_ops, hot_after, hot_after_ops};
 
 use cranelift_codegen::ir::{AbiParam, InstBuilder, types};
 use cranelift_codegen::settings::{self, Configurable};

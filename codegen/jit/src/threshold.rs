@@ -11,8 +11,9 @@
 //! measures it per model (its compile table: closed-loop compile ÷ (interpreter − JIT) per rhs),
 //! from 1818 calls for the unicycle's 64-operation rhs to 164 for the N = 12 trailer's 3842.
 //! The estimate is the power law through those two ends, `K · ops^(−α)`, so a block is compiled
-//! after about its own break-even count: never more calls for a larger block, and never fewer than
-//! [`MIN_CALLS`] (a block evaluated a handful of times is not worth a module).
+//! after about its own break-even count: never more calls for a larger block, never fewer than
+//! [`MIN_CALLS`] (a block evaluated a handful of times is not worth a module) and never more
+//! than [`MAX_CALLS`].
 
 use nhpid_model::{BlockView, StepView};
 
@@ -22,6 +23,10 @@ const K: f64 = 21_000.0;
 const ALPHA: f64 = 0.588;
 /// The fewest interpreted calls before a compile.
 pub const MIN_CALLS: u32 = 16;
+/// The most interpreted calls before a compile: below the unicycle's size the power law is an
+/// extrapolation (tens of thousands of calls for a one-operation block), and a block that small
+/// costs the interpreter little either way.
+pub const MAX_CALLS: u32 = 2048;
 
 /// The block's size: its tapes' instructions and outputs, its unrolled LU factorisations
 /// (`dim³`), solves (`dim²`) and products (`rows · cols`), and the blocks it calls.
@@ -51,5 +56,5 @@ pub fn hot_after(view: &BlockView) -> u32 {
 /// [`hot_after`] for a block of `ops` operations: never increasing in `ops`.
 pub fn hot_after_ops(ops: usize) -> u32 {
     let calls = K * (ops.max(1) as f64).powf(-ALPHA);
-    (calls.ceil() as u32).max(MIN_CALLS)
+    (calls.ceil().min(f64::from(MAX_CALLS)) as u32).max(MIN_CALLS)
 }

@@ -289,6 +289,8 @@ fn the_compile_threshold_never_grows_with_the_block() {
         last = t;
     }
     assert!(nhpid_jit::hot_after_ops(1) > nhpid_jit::hot_after_ops(100_000));
+    assert_eq!(nhpid_jit::hot_after_ops(1), nhpid_jit::MAX_CALLS);
+    assert_eq!(nhpid_jit::hot_after_ops(usize::MAX), nhpid_jit::MIN_CALLS);
     // On real blocks: the larger LU compiles no later than the smaller.
     let (small, large) = (SolveBlock::new(1), SolveBlock::new(6));
     let (small, large) = (small.view(), large.view());
