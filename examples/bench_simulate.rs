@@ -428,6 +428,8 @@ fn compile_tables(report: &mut Report, interp_saving: &[Option<f64>]) {
                 fmt_opt(compile_instructions(si, scope, Settings::default()), |x| {
                     format!("{x:.3e}")
                 })
+            } else if callgrind_this(si) {
+                "— (not run under valgrind)".to_string()
             } else {
                 "— (`--n12`)".to_string()
             }
