@@ -2,7 +2,7 @@
 
 use super::{CliError, Route, print_warnings};
 use crate::load::model_from_path_with;
-use nhpid_model::ModelOptions;
+use nhpid_model::{BlockKind, Blocks, ModelOptions};
 use nhpid_spec::factors::VelocityNames;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -18,13 +18,16 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
+    // The report reads the route choice and the geometry: the right-hand side the choice costs
+    // is the only block it needs, but for the `limit`s' first command (the controller's blocks).
     let options = ModelOptions {
         route: args.route.and_then(Route::to_model),
+        blocks: Blocks::Rhs,
         ..Default::default()
     };
     let loaded = model_from_path_with(&args.spec, &options)?;
     print_warnings(&loaded);
-    let limits = initial_limit_warnings(&loaded);
+    let limits = initial_limit_warnings(&loaded, &options);
     if !limits.is_empty() {
         eprint!(
             "{}",
@@ -36,14 +39,32 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
 }
 
 /// W0950 for each `limit` the commands at the spec's initial state exceed (the controller's
-/// first sample, `z = 0`), with the command and the limit, at the limit's expression.
-pub fn initial_limit_warnings(loaded: &crate::load::Loaded) -> Vec<nhpid_spec::Diagnostic> {
+/// first sample, `z = 0`), with the command and the limit, at the limit's expression. The
+/// controller's blocks are built here (with `options`' route) when the loaded model lacks them.
+pub fn initial_limit_warnings(
+    loaded: &crate::load::Loaded,
+    options: &ModelOptions,
+) -> Vec<nhpid_spec::Diagnostic> {
     use nhpid_runtime::{SampledSystem, System as _};
     let s = loaded.model.system();
     if s.inputs.iter().all(|i| i.limit.is_none()) {
         return Vec::new();
     }
-    let Ok(sys) = crate::interp::TapeSystem::new(&loaded.model) else {
+    let full;
+    let model = if loaded.model.block(BlockKind::ControllerStep).is_some() {
+        &loaded.model
+    } else {
+        let all = ModelOptions {
+            blocks: Blocks::All,
+            ..options.clone()
+        };
+        let Ok(m) = nhpid_model::Model::new(s, &all) else {
+            return Vec::new();
+        };
+        full = m;
+        &full
+    };
+    let Ok(sys) = crate::interp::TapeSystem::new(model) else {
         return Vec::new();
     };
     let x0 = crate::interp::initial_state(s);

@@ -171,7 +171,7 @@ pub fn generate_c_api(
     if args.fixed_params {
         checked.system.options.parameters = nhpid_spec::Parameters::Fixed;
     }
-    let model = nhpid_model::Model::new(&checked.system, &Default::default())?;
+    let model = nhpid_model::Model::new(&checked.system, &emitted())?;
     let mut warnings = checked.warnings;
     warnings.extend(model.warnings().iter().cloned());
     let (code, header, stats) =
@@ -199,11 +199,20 @@ pub fn generated(
     } else if args.controller {
         let options = nhpid_emit::ControllerOptions {
             float: args.float,
-            ..Default::default()
+            model: emitted(),
         };
         nhpid_emit::generate_controller(source, label, &options)
     } else {
-        nhpid_emit::generate(source, label)
+        nhpid_emit::generate_with(source, label, &emitted())
+    }
+}
+
+/// The model options of every `generate` path: the blocks generated code prints, on the
+/// route the spec asks for or `auto` chooses (the same bytes as building every block).
+fn emitted() -> nhpid_model::ModelOptions {
+    nhpid_model::ModelOptions {
+        blocks: nhpid_model::Blocks::Emitted,
+        ..Default::default()
     }
 }
 
@@ -216,7 +225,7 @@ fn generate_fixed(
 ) -> Result<nhpid_emit::Generated, Vec<nhpid_spec::Diagnostic>> {
     let mut checked = nhpid_spec::load(source)?;
     checked.system.options.parameters = nhpid_spec::Parameters::Fixed;
-    let model = nhpid_model::Model::new(&checked.system, &Default::default())?;
+    let model = nhpid_model::Model::new(&checked.system, &emitted())?;
     let mut warnings = checked.warnings;
     warnings.extend(model.warnings().iter().cloned());
     let (code, stats) = if args.controller {

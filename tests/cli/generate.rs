@@ -169,3 +169,29 @@ fn check_suggests_the_command_with_the_same_flags() {
         "{err}"
     );
 }
+
+/// `nhpid generate` builds only the blocks generated code prints (`Blocks::Emitted`): the
+/// committed files, simulation modules and standalone controllers, are still exactly what it
+/// writes.
+#[test]
+fn the_command_writes_the_committed_files_byte_for_byte() {
+    let modules = nhpid_emit::SHIPPED.iter().map(|p| (p, false));
+    let controllers = nhpid_emit::SHIPPED_CONTROLLERS.iter().map(|p| (p, true));
+    for ((spec, file), controller) in modules.chain(controllers) {
+        let mut args = vec!["generate", spec, "-o", file, "--check"];
+        if controller {
+            args.push("--controller");
+        }
+        let o = Command::new(env!("CARGO_BIN_EXE_nhpid"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "nhpid {}: {}",
+            args.join(" "),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}

@@ -205,17 +205,19 @@ impl<'a> Builder<'a> {
     /// With [`Self::shared`], the blocks that solve on the route's primal solver call one
     /// `projection_factor` block for their factorisation; `rhs` keeps its own, solved with twice
     /// (the route choice costs it alone, and it is the simulator's inner loop).
-    pub fn all(&mut self, rhs: Block) -> Vec<Block> {
+    pub fn all(&mut self, rhs: Block, christoffel: bool) -> Vec<Block> {
         debug_assert_eq!(rhs.kind, BlockKind::Rhs);
-        let mut blocks = vec![
-            self.metric(),
-            self.christoffel(),
+        let mut blocks = vec![self.metric()];
+        if christoffel {
+            blocks.push(self.christoffel());
+        }
+        blocks.extend([
             self.coriolis(),
             self.constraints(),
             self.constraint_rate(),
             self.morse_differential(),
             self.projections(),
-        ];
+        ]);
         blocks.extend(self.shared.map(|s| s.block.clone()));
         blocks.push(self.projected_gradient());
         if self.geo.metric_invertible {

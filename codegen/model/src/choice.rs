@@ -34,7 +34,7 @@ pub(crate) fn prepare(
     }
     let mut routes = Vec::new();
     for def in TABLE {
-        if let Ok(route) = prepare_one(prep, def.kind())? {
+        if let Ok(route) = prepare_one(prep, def.info().kind)? {
             routes.push(route);
         }
     }
@@ -66,11 +66,11 @@ fn forced_unavailable(prep: &mut Prep, kind: RouteKind, why: Unavailable) -> Dia
     }
     prep.forced = false;
     let mut available: Vec<String> = Vec::new();
-    for def in TABLE.iter().filter(|d| d.kind() != kind) {
-        let ok = matches!(prepare_one(prep, def.kind()), Ok(Ok(_)));
+    for other in TABLE.iter().map(|d| d.info().kind).filter(|&k| k != kind) {
+        let ok = matches!(prepare_one(prep, other), Ok(Ok(_)));
         let _ = prep.ctx.take_error();
         if ok {
-            available.push(format!("`{}`", def.kind().name()));
+            available.push(format!("`{}`", other.name()));
         }
     }
     available.push("`auto`".to_string());
@@ -125,14 +125,16 @@ pub(crate) fn choose(
                 solve_flops: 0,
                 estimate: bounds[i],
                 built: false,
+                bound: bounds[i],
             });
             continue;
         }
-        let Some((rhs, program, cost)) =
+        let Some((rhs, program, mut cost)) =
             costed_rhs(base, system, &candidates[i], forced, &options.cost, options)?
         else {
             continue;
         };
+        cost.bound = bounds[i];
         let k = key(cost.estimate, kind, i);
         if best.is_none_or(|b| k < b) {
             best = Some(k);
@@ -198,6 +200,7 @@ fn costed_rhs(
         solve_flops,
         estimate,
         built: true,
+        bound: 0,
     };
     Ok(Some((rhs, program.ok(), cost)))
 }

@@ -51,7 +51,7 @@ pub use eval::{
 pub use feasibility::{SAMPLES, TOLERANCE, Violation, WINDOW, worst_violation};
 pub use frame::Frame;
 pub use matrix::Mat;
-pub use model::{Model, ModelOptions, RouteCost};
+pub use model::{Blocks, Model, ModelOptions, RouteCost};
 pub use plan::{Block, BlockKind, FactorId, InputGroup, MatrixId, Output, Plan, SolveCost, Step};
 pub use reference::ReferenceMotion;
 pub use route::RouteKind;

@@ -29,6 +29,22 @@ pub struct ModelOptions {
     pub keep_flat_sums: bool,
     /// How `auto` weighs the operations of each route ([`CostModel::CALIBRATED`] by default).
     pub cost: CostModel,
+    /// Which blocks to build on the chosen route (every block by default).
+    pub blocks: Blocks,
+}
+
+/// Which blocks [`Model::new`] builds on the chosen route: a command builds what it reads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Blocks {
+    /// Every block ([`BlockKind::ALL`]).
+    #[default]
+    All,
+    /// Every block generated code prints: all but `christoffel` (the others contract the
+    /// metric's derivatives themselves; `nhpid generate`).
+    Emitted,
+    /// The closed-loop right-hand side alone, which the route choice builds and costs anyway
+    /// (`nhpid check`'s report: the route, its cost, the geometry).
+    Rhs,
 }
 
 /// Counted cost of the closed-loop right-hand side under one route.
@@ -44,9 +60,13 @@ pub struct RouteCost {
     /// route not built, a lower bound of it.
     pub estimate: u64,
     /// Whether the route's right-hand side was built and costed. `auto` leaves out a route
-    /// whose lower bound (from the system's dimensions, [`RouteCost::estimate`]) already
-    /// exceeds a built route's estimate: its flops are then `0`.
+    /// whose lower bound ([`RouteCost::bound`]) already exceeds a built route's estimate: its
+    /// flops are then `0`.
     pub built: bool,
+    /// The lower bound of `estimate` the route gave before it was built (from the system's
+    /// dimensions and the route's prepared data; `0`: no bound). Never above `estimate` for a
+    /// built route, which a test checks on every shipped spec.
+    pub bound: u64,
 }
 
 impl RouteCost {
@@ -129,8 +149,8 @@ impl Model {
         &self.route_costs
     }
 
-    /// Every block of the model, in [`BlockKind::ALL`] order (the Christoffel symbols included);
-    /// [`Model::block`] finds one by kind.
+    /// Every block of the model ([`ModelOptions::blocks`] says which), in [`BlockKind::ALL`]
+    /// order; [`Model::block`] finds one by kind.
     pub fn blocks(&self) -> &[Block] {
         &self.blocks
     }
@@ -166,10 +186,10 @@ impl Model {
     /// The phases: the lowered geometry and its checks, the route (prepared from the table,
     /// the cheapest candidate built), then every block on it.
     fn build(system: &System, options: &ModelOptions) -> Result<Model, Vec<Diagnostic>> {
+        // An unknown `option projection` name is the spec's error, whatever `--route` says.
+        let spec_route = RouteKind::requested(&system.options.projection).map_err(|d| vec![d])?;
         let mut base = Base::derive(system, options)?;
-        let requested = options
-            .route
-            .or(RouteKind::requested(system.options.projection));
+        let requested = options.route.or(spec_route);
         let candidates = crate::choice::prepare(&mut base.prep(system), requested)?;
         let choice = crate::choice::choose(&mut base, system, candidates, options)?;
         let blocks = base.blocks(system, &choice, options)?;
@@ -357,10 +377,14 @@ impl Base {
         choice: &crate::choice::Choice,
         options: &ModelOptions,
     ) -> Result<Vec<Block>, Vec<Diagnostic>> {
+        if options.blocks == Blocks::Rhs {
+            return Ok(vec![choice.rhs.clone()]);
+        }
         let shared = SharedFactor::new(&mut self.ctx, &*choice.route, &self.geometry);
+        let christoffel = options.blocks == Blocks::All;
         let built = self
             .builder(&choice.route, shared.as_ref())
-            .all(choice.rhs.clone());
+            .all(choice.rhs.clone(), christoffel);
         let blocks: Vec<Block> = built
             .into_iter()
             .map(|b| match b.kind {

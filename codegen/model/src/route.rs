@@ -63,10 +63,10 @@ impl RouteKind {
     ///     assert_eq!(r.name().parse::<RouteKind>(), Ok(r));
     /// }
     /// assert!("fastest".parse::<RouteKind>().is_err());
-    /// assert_eq!(RouteKind::requested(nhpid_spec::ProjectionRoute::Auto), None);
+    /// assert_eq!(RouteKind::requested(&nhpid_spec::ProjectionRoute::Auto), Ok(None));
     /// ```
     pub fn all() -> impl Iterator<Item = RouteKind> {
-        TABLE.iter().map(|r| r.kind())
+        TABLE.iter().map(|r| r.info().kind)
     }
 
     /// The spec language's word for the route (`option projection = …`, `--route`).
@@ -76,27 +76,47 @@ impl RouteKind {
 
     /// One line on what the route does (`--route`'s help, docs/model.md).
     pub fn summary(self) -> &'static str {
-        self.def().summary()
+        self.def().info().summary
     }
 
     /// The diagnostic code of forcing the route where it is unavailable.
     pub fn unavailable_code(self) -> &'static str {
-        self.def().unavailable_code()
+        self.def().info().unavailable_code
     }
 
-    /// The route a spec's `option projection` asks for (`None`: auto), by the spec language's
-    /// word for it.
-    pub fn requested(p: nhpid_spec::ProjectionRoute) -> Option<RouteKind> {
-        match p {
-            nhpid_spec::ProjectionRoute::Auto => None,
-            nhpid_spec::ProjectionRoute::Named(name) => RouteKind::all().find(|r| r.name() == name),
+    /// The route a spec's `option projection` asks for (`None`: auto). A name that is no
+    /// route of the [`TABLE`] is refused at its span, with the closest route's name as help
+    /// (the spec language accepts any name: the table is the one list of routes).
+    pub fn requested(p: &nhpid_spec::ProjectionRoute) -> Result<Option<RouteKind>, Diagnostic> {
+        let name = match p {
+            nhpid_spec::ProjectionRoute::Auto => return Ok(None),
+            nhpid_spec::ProjectionRoute::Named(name) => name,
+        };
+        if let Some(r) = RouteKind::all().find(|r| r.name() == name.value) {
+            return Ok(Some(r));
         }
+        let names: Vec<&str> = RouteKind::all().map(RouteKind::name).collect();
+        let listed: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+        let mut d = Diagnostic::error(
+            nhpid_spec::codes::BAD_OPTION_VALUE,
+            format!("`{}` is not a projection route", name.value),
+            name.span,
+        )
+        .with_label("no route of this name")
+        .with_note(&format!(
+            "`projection` is `auto` or one of the routes {}",
+            listed.join(", ")
+        ));
+        if let Some(s) = nhpid_spec::closest(&name.value, names.iter().copied()) {
+            d = d.with_help(&format!("did you mean `{s}`?"));
+        }
+        Err(d)
     }
 
     pub(crate) fn def(self) -> &'static dyn RouteDef {
         *TABLE
             .iter()
-            .find(|r| r.kind() == self)
+            .find(|r| r.info().kind == self)
             .expect("every RouteKind is a row of the table")
     }
 }
@@ -202,17 +222,19 @@ impl Unavailable {
     }
 }
 
+/// What a route says about itself: its name, one line on what it does, and the diagnostic
+/// code of forcing it where [`RouteDef::prepare`] refuses it.
+pub(crate) struct RouteInfo {
+    pub kind: RouteKind,
+    pub summary: &'static str,
+    pub unavailable_code: &'static str,
+}
+
 /// One projection route: its name, whether (and with what data) it exists for a system, and
 /// what it gives the blocks. One implementation per file under `route/`, one row in [`TABLE`].
 pub(crate) trait RouteDef: Sync {
-    /// The route's name ([`RouteKind`]).
-    fn kind(&self) -> RouteKind;
-
-    /// One line on what the route does.
-    fn summary(&self) -> &'static str;
-
-    /// The diagnostic code when the route is forced where [`Self::prepare`] refuses it.
-    fn unavailable_code(&self) -> &'static str;
+    /// The route's name, what it does and its diagnostic code.
+    fn info(&self) -> RouteInfo;
 
     /// The route's data for this system, or why the route is unavailable. Called in
     /// [`TABLE`] order; must not build the closed loop (the model does, for the candidates
@@ -331,6 +353,50 @@ pub(crate) trait Solve {
 
     /// Bind `G⁻¹g` as auxiliaries in the right-hand side (the closed route; others ignore it).
     fn name_terms(&mut self) {}
+}
+
+/// A solver on a symbolic elimination (the reduced route's `Elimination`, the null-space
+/// route's `Basis`): the route's data, the geometry's `G` and `A`, and the factorisation of the
+/// route's small system (`F`), made on first use or taken from `shared`, the model's
+/// `projection_factor` block. Each route implements [`Solve`] on its own instance.
+pub(crate) struct EliminationSolver<'a, D, F> {
+    pub data: &'a D,
+    pub g: &'a Mat,
+    pub a: &'a Mat,
+    /// Whether `G` itself is positive definite: the full-system fallback for multipliers
+    /// reads it.
+    pub definite: bool,
+    pub factor: Option<F>,
+    pub shared: Option<&'a SharedFactor>,
+}
+
+impl<'a, D, F> EliminationSolver<'a, D, F> {
+    pub fn new(
+        data: &'a D,
+        geometry: &'a Geometry,
+        shared: Option<&'a SharedFactor>,
+    ) -> EliminationSolver<'a, D, F> {
+        EliminationSolver {
+            data,
+            g: &geometry.g,
+            a: &geometry.a,
+            definite: geometry.metric_invertible,
+            factor: None,
+            shared,
+        }
+    }
+
+    /// `(u, μ)` on the full system: the elimination's own system has no multipliers.
+    pub fn full_kkt(
+        &self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        label: &str,
+        g: &[Id],
+        h: Option<&[Id]>,
+    ) -> (Vec<Id>, Vec<Id>) {
+        full_kkt(ctx, pb, (self.g, self.a, self.definite), label, g, h)
+    }
 }
 
 /// The full KKT solve `(u, μ)` with a factorisation made for this one solve: the multipliers

@@ -71,16 +71,20 @@ fn every_forced_route_is_the_route_of_every_block() {
     }
 }
 
-/// One vocabulary: the model's routes are the spec language's words, both ways.
+/// One vocabulary: a spec's `option projection = NAME;` asks for the table's route of that name.
 #[test]
 fn route_names_are_the_spec_vocabulary() {
     use nhpid_spec::ProjectionRoute;
+    let base = std::fs::read_to_string(spec_path("unicycle.nhpid")).unwrap();
     for r in RouteKind::all() {
         assert_eq!(r.name().parse::<RouteKind>(), Ok(r));
-        assert!(
-            RouteKind::requested(nhpid_spec::vocab::projection_route(r.name()).unwrap()) == Some(r)
+        let src = base.replace(
+            "    gains",
+            &format!("    option projection = {};\n    gains", r.name()),
         );
+        let asked = load_src(&src).options.projection;
+        assert_eq!(RouteKind::requested(&asked), Ok(Some(r)));
     }
-    assert_eq!(RouteKind::requested(ProjectionRoute::Auto), None);
+    assert_eq!(RouteKind::requested(&ProjectionRoute::Auto), Ok(None));
     assert!("auto".parse::<RouteKind>().is_err());
 }

@@ -1,7 +1,8 @@
-//! One table of routes: the model's table, the spec language's `option projection` values and
-//! docs/model.md's "Adding a route" list the same routes (the CLI's `--route` values are the
-//! table's, tested in `src/cli/mod.rs`), and `auto` chooses the route it chose when it built
-//! every candidate.
+//! One table of routes: the model's table is the only list of route names (the spec language
+//! takes any name for `option projection` and the model refuses an unknown one, located), and
+//! docs/model.md's "Adding a route" lists the same routes (the CLI's `--route` values are the
+//! table's, tested in `src/cli/mod.rs`); `auto` chooses the route it chose when it built every
+//! candidate, and every route's lower bound is at most its built estimate.
 
 mod common;
 
@@ -12,18 +13,56 @@ fn table() -> Vec<&'static str> {
     RouteKind::all().map(RouteKind::name).collect()
 }
 
+/// The spec vocabulary names no route: `option projection` is `auto` or open, so adding a route
+/// is its file and its table row.
 #[test]
-fn the_spec_option_values_are_auto_and_the_table() {
+fn the_spec_vocabulary_lists_no_route() {
     let info = nhpid_spec::vocab::option("projection").expect("the projection option");
-    let mut expected = vec!["auto"];
-    expected.extend(table());
-    assert_eq!(info.values, &expected[..]);
+    assert_eq!(info.values, &["auto"]);
+    assert!(info.open.is_some());
+    let vocab = include_str!("../../spec/src/vocab.rs");
     for r in RouteKind::all() {
-        assert_eq!(
-            RouteKind::requested(nhpid_spec::vocab::projection_route(r.name()).unwrap()),
-            Some(r)
+        assert!(
+            !vocab.contains(&format!("\"{}\"", r.name())),
+            "codegen/spec/src/vocab.rs names the `{}` route",
+            r.name()
         );
     }
+}
+
+/// A misspelt route in the spec is the model's error, at the name, with the table's closest
+/// route as the suggestion (the spec checker accepts any name there).
+#[test]
+fn a_misspelt_route_is_refused_at_its_name_with_a_suggestion() {
+    let src = std::fs::read_to_string(spec_path("unicycle.nhpid"))
+        .unwrap()
+        .replace("    gains", "    option projection = nulspace;\n    gains");
+    let system = load_src(&src);
+    let Err(d) = nhpid_model::Model::new(&system, &Default::default()) else {
+        panic!("`nulspace` is no route");
+    };
+    let text = nhpid_spec::render(&d, "u.nhpid", &src);
+    let line = src
+        .lines()
+        .position(|l| l.contains("nulspace"))
+        .expect("the edit")
+        + 1;
+    assert!(
+        text.contains("error[E0205]: `nulspace` is not a projection route"),
+        "{text}"
+    );
+    assert!(text.contains(&format!("--> u.nhpid:{line}:25")), "{text}");
+    assert!(text.contains("^^^^^^^^ no route of this name"), "{text}");
+    assert!(text.contains("help: did you mean `nullspace`?"), "{text}");
+    for r in RouteKind::all() {
+        assert!(text.contains(&format!("`{}`", r.name())), "{text}");
+    }
+    // `--route` does not hide the spec's error.
+    let forced = nhpid_model::ModelOptions {
+        route: Some(RouteKind::KKT),
+        ..Default::default()
+    };
+    assert!(nhpid_model::Model::new(&system, &forced).is_err());
 }
 
 /// The rows of the table under "## Adding a route" in docs/model.md: `(name, file)`.
@@ -68,6 +107,59 @@ fn every_route_has_a_summary_and_a_code() {
         assert!(r.unavailable_code().starts_with("E09"), "{r:?}");
         assert_eq!(r.name().parse::<RouteKind>(), Ok(r));
     }
+}
+
+/// Every shipped spec (`specs/**/*.nhpid`) and the N-trailer for N = 1…12.
+fn every_spec() -> Vec<(String, nhpid_spec::System)> {
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "nhpid") {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(std::path::Path::new(&spec_path("")), &mut files);
+    files.sort();
+    let mut specs: Vec<(String, nhpid_spec::System)> = files
+        .iter()
+        .map(|p| {
+            let src = std::fs::read_to_string(p).unwrap();
+            (p.display().to_string(), load_src(&src))
+        })
+        .collect();
+    for n in 1..=12 {
+        specs.push((format!("N = {n}"), load_src(&nhpid_spec::ntrailer::spec(n))));
+    }
+    specs
+}
+
+/// A route's lower bound never exceeds the estimate of its built right-hand side (so leaving
+/// out a route by its bound never changes the choice): every route forced on every shipped spec
+/// and N-trailer, the right-hand side alone built.
+#[test]
+fn every_bound_is_at_most_the_built_estimate() {
+    let mut bounded = 0;
+    for (name, system) in every_spec() {
+        for r in RouteKind::all() {
+            let options = nhpid_model::ModelOptions {
+                route: Some(r),
+                blocks: nhpid_model::Blocks::Rhs,
+                ..Default::default()
+            };
+            let Ok(m) = nhpid_model::Model::new(&system, &options) else {
+                continue; // unavailable for this system
+            };
+            let c = m.route_costs()[0];
+            assert!(c.built, "{name}, {}", r.name());
+            assert!(c.bound <= c.estimate, "{name}, {}: {c:?}", r.name());
+            bounded += usize::from(c.bound > 0);
+        }
+    }
+    assert!(bounded > 5, "the bounds are tested where they are not zero");
 }
 
 /// The routes `auto` chose on every shipped spec and the N-trailer for N = 1…12 when it built

@@ -41,6 +41,7 @@ pub use eval::{EvalEnv, rotvec};
 pub use parser::{MAX_NESTING, parse, parse_expr};
 pub use printer::print;
 pub use span::Span;
+pub use suggest::closest;
 pub use system::{
     Actuation, BinOp, Expr, Factor, FactorKind, Func, Gains, Initial, InitialValue, Input,
     LayoutSlot, Let, Limit, Metric, Number, Options, Param, Parameters, ProjectionRoute, Reference,

@@ -46,9 +46,9 @@ pub struct System {
 }
 
 /// Choices the spec makes for later stages (`option NAME = VALUE;`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Options {
-    /// `option projection = auto | closed | kkt | reduced;` (default `auto`).
+    /// `option projection = auto | ROUTE;` (default `auto`; the geometry layer checks `ROUTE`).
     pub projection: ProjectionRoute,
     /// `option compensate_potential = true | false;` (default `true`): whether the controller
     /// cancels the plant potential's force.
@@ -121,19 +121,19 @@ pub struct Limit {
 }
 
 /// How the geometry layer computes the projections `P_D`, `P_{D*}`, `P_{D*⊥}`: its own choice,
-/// or the route of that name (one of the `option projection` values, [`crate::vocab::OPTIONS`];
-/// the geometry layer's route table says what each does and when it exists).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+/// or the route of that name. The language knows no route names: the geometry layer's route
+/// table does, and refuses an unknown one at the name's span.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Default)]
 pub enum ProjectionRoute {
     /// The geometry layer chooses (the lowest estimated cost).
     #[default]
     Auto,
-    /// The route of this name (`closed`, `kkt`, …).
-    Named(&'static str),
+    /// The route of this name as written (`closed`, `kkt`, …), with where it is written.
+    Named(Spanned<String>),
 }
 
 /// A value with the span of the spec text it came from.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct Spanned<T> {
     /// The value.
     pub value: T,

@@ -2,7 +2,8 @@
 //! checker, the reserved-name check and the docs test all read these tables.
 
 use crate::factors::{self, FactorKind};
-use crate::system::{Func, ProjectionRoute};
+use crate::span::Span;
+use crate::system::{Func, ProjectionRoute, Spanned};
 
 /// Item keywords, in the order the docs describe them.
 pub const ITEM_KEYWORDS: &[&str] = &[
@@ -132,6 +133,10 @@ pub struct OptionInfo {
     pub name: &'static str,
     /// Allowed values, the default first.
     pub values: &'static [&'static str],
+    /// What the value may be besides `values`, checked by a later stage (`None`: nothing
+    /// else). `option projection` takes any route name: the geometry layer's route table
+    /// knows them, so adding a route changes nothing here.
+    pub open: Option<&'static str>,
     /// What it decides, for help texts and the docs.
     pub description: &'static str,
 }
@@ -140,27 +145,32 @@ pub struct OptionInfo {
 pub const OPTIONS: &[OptionInfo] = &[
     OptionInfo {
         name: "projection",
-        values: &["auto", "closed", "kkt", "reduced", "nullspace", "recursive"],
-        description: "how the geometry computes projections: closed-form symbolic, a numeric KKT solve, symbolic elimination of constant-pivot constraints then a small KKT solve, a symbolic basis of D with the small metric on it, the constant-pivot elimination applied through the rates of the spec's lets by recursion (time linear in a chain's length), or its own choice",
+        values: &["auto"],
+        open: Some("a projection route's name"),
+        description: "how the geometry computes projections: its own choice (`auto`, the lowest estimated cost), or the projection route of that name (the geometry layer's route table: `nhpid check --help`, docs/model.md)",
     },
     OptionInfo {
         name: "compensate_potential",
         values: &["true", "false"],
+        open: None,
         description: "whether the controller cancels the plant potential's force",
     },
     OptionInfo {
         name: "actuation",
         values: &["full", "partial"],
+        open: None,
         description: "whether the `input` items must span D* (fully actuated on D), or may leave directions unreached (the law is then applied through a least-squares map, outside the paper's theorem)",
     },
     OptionInfo {
         name: "parameters",
         values: &["overridable", "fixed"],
+        open: None,
         description: "whether generated code keeps the `param`s as fields that `with_*` and `--set` change, or compiles their spec values in as constants (firmware, benchmarks; gains stay overridable)",
     },
     OptionInfo {
         name: "reference",
         values: &["feasible", "infeasible_ok"],
+        open: None,
         description: "whether a `reference` the constraints forbid (A(g_r) ζ_r ≠ 0 somewhere in the checked window) is an error or only a warning",
     },
 ];
@@ -170,15 +180,15 @@ pub fn option(name: &str) -> Option<&'static OptionInfo> {
     OPTIONS.iter().find(|o| o.name == name)
 }
 
-/// Parses a `projection` option value: `auto`, or one of the route names of [`OPTIONS`].
-pub fn projection_route(value: &str) -> Option<ProjectionRoute> {
-    let routes = option("projection").expect("the projection option").values;
+/// A `projection` option value: `auto`, or a route's name as written, kept with its span (the
+/// geometry layer refuses an unknown name there).
+pub fn projection_route(value: &str, span: Span) -> ProjectionRoute {
     match value {
-        "auto" => Some(ProjectionRoute::Auto),
-        _ => routes
-            .iter()
-            .find(|r| **r == value)
-            .map(|r| ProjectionRoute::Named(r)),
+        "auto" => ProjectionRoute::Auto,
+        _ => ProjectionRoute::Named(Spanned {
+            value: value.to_string(),
+            span,
+        }),
     }
 }
 

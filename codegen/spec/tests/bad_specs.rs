@@ -197,7 +197,7 @@ fn cases() -> Vec<(&'static str, String)> {
         ),
         (
             "bad_option_value",
-            u(&[("    gains", "    option projection = kk;\n    gains")]),
+            u(&[("    gains", "    option actuation = parital;\n    gains")]),
         ),
         (
             "option_set_twice",

@@ -142,27 +142,22 @@ fn options_reach_the_system() {
         "    option projection = kkt;\n    option compensate_potential = false;\n    gains",
     );
     let o = nhpid_spec::load(&src).unwrap().system.options;
-    assert_eq!(
-        (o.projection, o.compensate_potential),
-        (nhpid_spec::ProjectionRoute::Named("kkt"), false)
-    );
-    for (value, route) in [
-        ("auto", nhpid_spec::ProjectionRoute::Auto),
-        ("closed", nhpid_spec::ProjectionRoute::Named("closed")),
-        ("kkt", nhpid_spec::ProjectionRoute::Named("kkt")),
-        ("reduced", nhpid_spec::ProjectionRoute::Named("reduced")),
-        ("nullspace", nhpid_spec::ProjectionRoute::Named("nullspace")),
-        ("recursive", nhpid_spec::ProjectionRoute::Named("recursive")),
-    ] {
+    assert!(!o.compensate_potential);
+    // `projection` is `auto` or any name, kept as written with its span: the geometry layer's
+    // route table says which names are routes (and refuses the others there).
+    for value in ["auto", "kkt", "recursive", "no_such_route"] {
         let src = base.replace(
             "    gains",
             &format!("    option projection = {value};\n    gains"),
         );
-        assert_eq!(
-            nhpid_spec::load(&src).unwrap().system.options.projection,
-            route,
-            "{value}"
-        );
+        let projection = nhpid_spec::load(&src).unwrap().system.options.projection;
+        match projection {
+            nhpid_spec::ProjectionRoute::Auto => assert_eq!(value, "auto"),
+            nhpid_spec::ProjectionRoute::Named(name) => {
+                assert_eq!(name.value, value);
+                assert_eq!(&src[name.span.start..name.span.end], value);
+            }
+        }
     }
 }
 

@@ -1,7 +1,9 @@
 //! The closed route: closed symbolic forms of `G⁻¹` and `S⁻¹ = (A G⁻¹ Aᵀ)⁻¹`, so
 //! `μ = S⁻¹(A G⁻¹ g − h)`, `u = G⁻¹(g − Aᵀμ)` (a diagonal metric, at most three constraints).
 
-use super::{Prep, Prepared, RouteDef, RouteKind, SharedFactor, Solve, Solver, Unavailable};
+use super::{
+    Prep, Prepared, RouteDef, RouteInfo, RouteKind, SharedFactor, Solve, Solver, Unavailable,
+};
 use crate::blocks::Geometry;
 use crate::factorisation::distribute;
 use crate::matrix::Mat;
@@ -16,16 +18,12 @@ impl RouteKind {
 pub(super) struct Closed;
 
 impl RouteDef for Closed {
-    fn kind(&self) -> RouteKind {
-        RouteKind::CLOSED
-    }
-
-    fn summary(&self) -> &'static str {
-        "closed symbolic forms of G⁻¹ and (A G⁻¹ Aᵀ)⁻¹ (a diagonal, invertible metric and at most three constraints)"
-    }
-
-    fn unavailable_code(&self) -> &'static str {
-        nhpid_spec::codes::CLOSED_ROUTE_UNAVAILABLE
+    fn info(&self) -> RouteInfo {
+        RouteInfo {
+            kind: RouteKind::CLOSED,
+            summary: "closed symbolic forms of G⁻¹ and (A G⁻¹ Aᵀ)⁻¹ (a diagonal, invertible metric and at most three constraints)",
+            unavailable_code: nhpid_spec::codes::CLOSED_ROUTE_UNAVAILABLE,
+        }
     }
 
     fn prepare(&self, prep: &mut Prep) -> Result<Box<dyn Prepared>, Unavailable> {
@@ -40,7 +38,8 @@ impl RouteDef for Closed {
             .ok_or_else(|| {
                 let span = prep.system.metric.span();
                 let message = crate::ModelError::ClosedFormUnavailable { span }.to_string();
-                let mut d = nhpid_spec::Diagnostic::error(self.unavailable_code(), &message, span);
+                let mut d =
+                    nhpid_spec::Diagnostic::error(self.info().unavailable_code, &message, span);
                 if !prep.geometry.metric_invertible {
                     d = d.with_note("the metric is degenerate: the closed form needs G⁻¹");
                 }

@@ -1,7 +1,9 @@
 //! The kkt route: a factorisation of the whole KKT matrix `[[G, Aᵀ], [A, 0]]` in each block
 //! that solves (works for a degenerate metric).
 
-use super::{Prep, Prepared, RouteDef, RouteKind, SharedFactor, Solve, Solver, Unavailable};
+use super::{
+    Prep, Prepared, RouteDef, RouteInfo, RouteKind, SharedFactor, Solve, Solver, Unavailable,
+};
 use crate::blocks::Geometry;
 use crate::cost::CostModel;
 use crate::factorisation::{Factorisation, kkt_entries};
@@ -23,16 +25,12 @@ pub(super) struct Kkt;
 struct Full;
 
 impl RouteDef for Kkt {
-    fn kind(&self) -> RouteKind {
-        RouteKind::KKT
-    }
-
-    fn summary(&self) -> &'static str {
-        "a numeric factorisation of the whole KKT matrix [[G, Aᵀ], [A, 0]] (any system; the metric need be definite only on D)"
-    }
-
-    fn unavailable_code(&self) -> &'static str {
-        nhpid_spec::codes::SYMBOLIC
+    fn info(&self) -> RouteInfo {
+        RouteInfo {
+            kind: RouteKind::KKT,
+            summary: "a numeric factorisation of the whole KKT matrix [[G, Aᵀ], [A, 0]] (any system; the metric need be definite only on D)",
+            unavailable_code: nhpid_spec::codes::SYMBOLIC,
+        }
     }
 
     fn prepare(&self, _: &mut Prep) -> Result<Box<dyn Prepared>, Unavailable> {

@@ -3,7 +3,8 @@
 //! ([`crate::nullspace`]), and the `k × k` reduced metric `SᵀGS` solved in closed form.
 
 use super::{
-    Prep, Prepared, RouteDef, RouteKind, SharedFactor, Solve, Solver, Unavailable, full_kkt,
+    EliminationSolver, Prep, Prepared, RouteDef, RouteInfo, RouteKind, SharedFactor, Solve, Solver,
+    Unavailable,
 };
 use crate::blocks::Geometry;
 use crate::factorisation::{Factorisation, SharedSystem};
@@ -22,16 +23,12 @@ impl RouteKind {
 pub(super) struct NullSpace;
 
 impl RouteDef for NullSpace {
-    fn kind(&self) -> RouteKind {
-        RouteKind::NULL_SPACE
-    }
-
-    fn summary(&self) -> &'static str {
-        "every constraint eliminated symbolically into a basis S of D (constant pivots, then rows a·dx + b·dy with a² + b² constant), and the small metric SᵀGS solved in closed form"
-    }
-
-    fn unavailable_code(&self) -> &'static str {
-        nhpid_spec::codes::NULL_SPACE_ROUTE_UNAVAILABLE
+    fn info(&self) -> RouteInfo {
+        RouteInfo {
+            kind: RouteKind::NULL_SPACE,
+            summary: "every constraint eliminated symbolically into a basis S of D (constant pivots, then rows a·dx + b·dy with a² + b² constant), and the small metric SᵀGS solved in closed form",
+            unavailable_code: nhpid_spec::codes::NULL_SPACE_ROUTE_UNAVAILABLE,
+        }
     }
 
     fn prepare(&self, prep: &mut Prep) -> Result<Box<dyn Prepared>, Unavailable> {
@@ -50,7 +47,7 @@ impl RouteDef for NullSpace {
             Some(b) => Ok(Box::new(b)),
             None => Err(Unavailable::at_name(
                 prep.system,
-                self.unavailable_code(),
+                self.info().unavailable_code,
                 "the null-space projection route needs a symbolic basis of the distribution",
                 "every constraint must be solvable for a velocity through a constant (or parameter) pivot, or have exactly two coefficients (a, b) with a² + b² constant, like sin θ·dx − cos θ·dy",
             )),
@@ -72,14 +69,7 @@ impl Prepared for Basis {
         geometry: &'a Geometry,
         shared: Option<&'a SharedFactor>,
     ) -> Solver<'a> {
-        Box::new(BasisSolver {
-            basis: self,
-            g: &geometry.g,
-            a: &geometry.a,
-            definite: geometry.metric_invertible,
-            factor: None,
-            shared,
-        })
+        Box::new(BasisSolver::new(self, geometry, shared))
     }
 
     fn shared_system(
@@ -104,16 +94,7 @@ impl Prepared for Basis {
 
 /// The KKT solves of a plan through the basis; the `k × k` reduced metric `TᵀĜT` is
 /// factorised on first use, kept with `Ĝ = EᵀGE` and `A_S`.
-struct BasisSolver<'a> {
-    basis: &'a Basis,
-    g: &'a Mat,
-    a: &'a Mat,
-    /// Whether `G` itself is positive definite: only the full-system fallback for
-    /// multipliers reads it (`TᵀĜT` is definite either way).
-    definite: bool,
-    factor: Option<(Factorisation, Mat, Mat)>,
-    shared: Option<&'a SharedFactor>,
-}
+type BasisSolver<'a> = EliminationSolver<'a, Basis, (Factorisation, Mat, Mat)>;
 
 impl Solve for BasisSolver<'_> {
     fn primal(
@@ -125,14 +106,14 @@ impl Solve for BasisSolver<'_> {
         h: Option<&[Id]>,
     ) -> Vec<Id> {
         if self.factor.is_none() {
-            let system = BasisSystem::new(ctx, self.basis, self.g, self.a);
+            let system = BasisSystem::new(ctx, self.data, self.g, self.a);
             let f = match self.shared {
                 Some(shared) => shared.factorisation(ctx, pb),
                 None => system.factorise(ctx, pb),
             };
             self.factor = Some((f, system.ghat, system.a_s));
         }
-        basis_primal(ctx, pb, label, self.basis, self.g, &self.factor, g, h)
+        basis_primal(ctx, pb, label, self.data, self.g, &self.factor, g, h)
     }
 
     fn kkt(
@@ -143,7 +124,7 @@ impl Solve for BasisSolver<'_> {
         g: &[Id],
         h: Option<&[Id]>,
     ) -> (Vec<Id>, Vec<Id>) {
-        full_kkt(ctx, pb, (self.g, self.a, self.definite), label, g, h)
+        self.full_kkt(ctx, pb, label, g, h)
     }
 }
 

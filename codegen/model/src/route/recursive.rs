@@ -4,8 +4,8 @@
 //! its length.
 
 use super::{
-    Elimination, Prep, Prepared, RouteDef, RouteKind, SharedFactor, Solve, Solver, Unavailable,
-    full_kkt,
+    Elimination, Prep, Prepared, RouteDef, RouteInfo, RouteKind, SharedFactor, Solve, Solver,
+    Unavailable, full_kkt,
 };
 use crate::blocks::Geometry;
 use crate::factorisation::SharedSystem;
@@ -29,16 +29,12 @@ pub(super) struct Recursive;
 struct OnLets(Elimination);
 
 impl RouteDef for Recursive {
-    fn kind(&self) -> RouteKind {
-        RouteKind::RECURSIVE
-    }
-
-    fn summary(&self) -> &'static str {
-        "the reduced route's elimination with the metric, the constraints and their derivatives applied through the rates dot(L) of the spec's lets by recursion (a chain of bodies costs time linear in its length)"
-    }
-
-    fn unavailable_code(&self) -> &'static str {
-        nhpid_spec::codes::RECURSIVE_ROUTE_UNAVAILABLE
+    fn info(&self) -> RouteInfo {
+        RouteInfo {
+            kind: RouteKind::RECURSIVE,
+            summary: "the reduced route's elimination with the metric, the constraints and their derivatives applied through the rates dot(L) of the spec's lets by recursion (a chain of bodies costs time linear in its length)",
+            unavailable_code: nhpid_spec::codes::RECURSIVE_ROUTE_UNAVAILABLE,
+        }
     }
 
     fn prepare(&self, prep: &mut Prep) -> Result<Box<dyn Prepared>, Unavailable> {

@@ -3,8 +3,8 @@
 //! reduced system `[[EᵀGE, (A_S E)ᵀ], [A_S E, 0]]` for the remaining rows.
 
 use super::{
-    Elimination, Prep, Prepared, RouteDef, RouteKind, SharedFactor, Solve, Solver, Unavailable,
-    full_kkt,
+    Elimination, EliminationSolver, Prep, Prepared, RouteDef, RouteInfo, RouteKind, SharedFactor,
+    Solve, Solver, Unavailable,
 };
 use crate::blocks::Geometry;
 use crate::factorisation::{Factorisation, SharedSystem, kkt_entries};
@@ -26,16 +26,12 @@ pub(super) const NO_PIVOT: &str =
     "no constraint has a coefficient that is a nonzero constant (or a parameter) on a velocity";
 
 impl RouteDef for Reduced {
-    fn kind(&self) -> RouteKind {
-        RouteKind::REDUCED
-    }
-
-    fn summary(&self) -> &'static str {
-        "the constraints with a constant (or parameter-only) coefficient on a velocity eliminated symbolically, then a small numeric KKT solve"
-    }
-
-    fn unavailable_code(&self) -> &'static str {
-        nhpid_spec::codes::REDUCED_ROUTE_UNAVAILABLE
+    fn info(&self) -> RouteInfo {
+        RouteInfo {
+            kind: RouteKind::REDUCED,
+            summary: "the constraints with a constant (or parameter-only) coefficient on a velocity eliminated symbolically, then a small numeric KKT solve",
+            unavailable_code: nhpid_spec::codes::REDUCED_ROUTE_UNAVAILABLE,
+        }
     }
 
     fn prepare(&self, prep: &mut Prep) -> Result<Box<dyn Prepared>, Unavailable> {
@@ -43,7 +39,7 @@ impl RouteDef for Reduced {
             Some(e) => Ok(Box::new(e)),
             None => Err(Unavailable::at_name(
                 prep.system,
-                self.unavailable_code(),
+                self.info().unavailable_code,
                 "the reduced projection route needs a constraint with a constant pivot",
                 NO_PIVOT,
             )),
@@ -65,14 +61,7 @@ impl Prepared for Elimination {
         geometry: &'a Geometry,
         shared: Option<&'a SharedFactor>,
     ) -> Solver<'a> {
-        Box::new(ReducedSolver {
-            elim: self,
-            g: &geometry.g,
-            a: &geometry.a,
-            definite: geometry.metric_invertible,
-            factor: None,
-            shared,
-        })
+        Box::new(ReducedSolver::new(self, geometry, shared))
     }
 
     fn shared_system(
@@ -93,15 +82,8 @@ impl Prepared for Elimination {
 }
 
 /// The KKT solves of a plan on the reduced system; its factorisation is made on first use (or
-/// taken from `shared`, the model's `projection_factor` block).
-struct ReducedSolver<'a> {
-    elim: &'a Elimination,
-    g: &'a Mat,
-    a: &'a Mat,
-    definite: bool,
-    factor: Option<(Factorisation, Mat)>,
-    shared: Option<&'a SharedFactor>,
-}
+/// taken from the model's `projection_factor` block), kept with `A_S`.
+type ReducedSolver<'a> = EliminationSolver<'a, Elimination, (Factorisation, Mat)>;
 
 impl Solve for ReducedSolver<'_> {
     fn primal(
@@ -112,9 +94,9 @@ impl Solve for ReducedSolver<'_> {
         g: &[Id],
         h: Option<&[Id]>,
     ) -> Vec<Id> {
-        let k = self.elim.free();
+        let k = self.data.free();
         if self.factor.is_none() {
-            let system = ReducedSystem::new(ctx, self.elim, self.g, self.a);
+            let system = ReducedSystem::new(ctx, self.data, self.g, self.a);
             let f = match self.shared {
                 Some(shared) => shared.factorisation(ctx, pb),
                 None => Factorisation::new(
@@ -131,7 +113,7 @@ impl Solve for ReducedSolver<'_> {
             self.factor = Some((f, system.a_s));
         }
         let (f, a_s) = self.factor.as_ref().expect("just set");
-        let elim = self.elim;
+        let elim = self.data;
         let ehat = &elim.e;
         // e0 = F h_R; ĝ = Eᵀ(g − G e0); reduced rhs [ĝ; h_S − A_S e0]; u = E w + e0.
         let n = self.g.rows;
@@ -166,7 +148,7 @@ impl Solve for ReducedSolver<'_> {
         g: &[Id],
         h: Option<&[Id]>,
     ) -> (Vec<Id>, Vec<Id>) {
-        full_kkt(ctx, pb, (self.g, self.a, self.definite), label, g, h)
+        self.full_kkt(ctx, pb, label, g, h)
     }
 }
 

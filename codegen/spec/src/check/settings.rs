@@ -116,7 +116,7 @@ impl Cx {
             return;
         }
         seen.insert(name.name.clone(), name.span);
-        if !info.values.contains(&value.name.as_str()) {
+        if !info.values.contains(&value.name.as_str()) && info.open.is_none() {
             let allowed: Vec<String> = info.values.iter().map(|v| format!("`{v}`")).collect();
             let mut d = Diagnostic::error(
                 codes::BAD_OPTION_VALUE,
@@ -135,9 +135,7 @@ impl Cx {
             return;
         }
         match info.name {
-            "projection" => {
-                options.projection = vocab::projection_route(&value.name).unwrap_or_default()
-            }
+            "projection" => options.projection = vocab::projection_route(&value.name, value.span),
             "compensate_potential" => options.compensate_potential = value.name == "true",
             "reference" => options.infeasible_reference_ok = value.name == "infeasible_ok",
             "parameters" => {
