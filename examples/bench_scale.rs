@@ -2,11 +2,17 @@
 //! N-trailer's N, for one or more builds of the command (before/after a change).
 //!
 //! ```sh
-//! cargo build --release
-//! cargo run --release --example bench_scale -- \
-//!     --bin before=/path/to/old/nhpid --bin after=target/release/nhpid \
+//! cp target/release/nhpid /tmp/nhpid_before          # on the commit before the change
+//! cargo build --release                              # on the commit after it
+//! cargo run --example bench_scale -- \
+//!     --bin before@COMMIT=/tmp/nhpid_before --bin after@COMMIT=target/release/nhpid \
 //!     --n 16,24,32,48,64 --rounds 3 --callgrind 16 --markdown docs/perf/scale.md
 //! ```
+//!
+//! `--bin NAME@COMMIT=PATH` names a build by what it is and the commit it was built from (the
+//! page says `NAME (commit COMMIT)`); the driver itself only starts processes and parses their
+//! output, so its own profile does not matter (the page states it, and the command it was run
+//! with).
 //!
 //! Each round runs every build once per command and N, interleaved (so a load change on the
 //! machine hits every build alike); the table gives medians over the rounds of the wall time and
@@ -46,8 +52,12 @@ fn args() -> Result<Args, String> {
         match flag.as_str() {
             "--bin" => {
                 let v = value()?;
-                let (name, path) = v.split_once('=').ok_or("`--bin NAME=PATH`")?;
-                a.bins.push((name.to_string(), PathBuf::from(path)));
+                let (name, path) = v.split_once('=').ok_or("`--bin NAME@COMMIT=PATH`")?;
+                let name = match name.split_once('@') {
+                    Some((name, commit)) => format!("{name} (commit {commit})"),
+                    None => name.to_string(),
+                };
+                a.bins.push((name, PathBuf::from(path)));
             }
             "--n" => a.ns = parse_list(&value()?),
             "--rounds" => a.rounds = value()?.parse().map_err(|_| "`--rounds` needs a count")?,
@@ -190,16 +200,21 @@ fn main() {
     }
     let _ = std::fs::remove_dir_all(&dir);
     let mut md = String::from("# Scale: check, generate and simulate on the N-trailer\n\n");
-    md.push_str(
-        "Written by `cargo run --release --example bench_scale -- --markdown docs/perf/scale.md` \
-         (see the example's doc for the arguments). Wall time and peak RSS from `/usr/bin/time \
-         -v`, medians over interleaved rounds; ms/rhs is `simulate`'s own time over its rhs \
-         count; instructions are callgrind's for `check`.\n\n",
-    );
+    md.push_str(&format!(
+        "Written by `{}` (the driver built in {}; it times the builds below). Wall time and peak \
+         RSS from `/usr/bin/time -v`, medians over interleaved rounds; ms/rhs is `simulate`'s own \
+         time over its rhs count; instructions are callgrind's for `check`.\n\n",
+        command_line(),
+        if cfg!(debug_assertions) {
+            "debug"
+        } else {
+            "release"
+        },
+    ));
     let builds: Vec<String> = args
         .bins
         .iter()
-        .map(|(n, p)| format!("`{n}` = `{}`", p.display()))
+        .map(|(n, p)| format!("{n} = `{}`", p.display()))
         .collect();
     md.push_str(&format!(
         "Builds: {}. Rounds: {}. Simulated time per run: {} s. Machine: {}. Date: {}.\n\n",
@@ -239,6 +254,20 @@ fn main() {
         std::fs::write(&path, &md).expect("write the markdown");
         eprintln!("wrote {}", path.display());
     }
+}
+
+/// The command this run was started with, as `cargo run` takes it.
+fn command_line() -> String {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let profile = if cfg!(debug_assertions) {
+        ""
+    } else {
+        " --release"
+    };
+    format!(
+        "cargo run{profile} --example bench_scale -- {}",
+        args.join(" ")
+    )
 }
 
 fn machine() -> String {

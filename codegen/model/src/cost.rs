@@ -91,6 +91,23 @@ impl CostModel {
     }
 }
 
+impl CostModel {
+    /// The weighed flops of one numeric factorisation of a `k × k` matrix and one solve with
+    /// it, counted as [`crate::Block::solve_cost`] counts them: a lower bound of the estimate of
+    /// a right-hand side that contains them (its other flops only add to it).
+    pub(crate) fn one_numeric_solve(&self, k: usize) -> u64 {
+        let k = k as u64;
+        let numeric = SolveCost {
+            factors: 1,
+            solves: 1,
+            factor_flops: 2 * k * k * k / 3,
+            solve_flops: 2 * k * k,
+            ..Default::default()
+        };
+        self.numeric(&numeric).floor() as u64
+    }
+}
+
 impl Default for CostModel {
     fn default() -> Self {
         CostModel::CALIBRATED

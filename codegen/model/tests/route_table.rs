@@ -142,8 +142,22 @@ fn every_spec() -> Vec<(String, nhpid_spec::System)> {
 /// and N-trailer, the right-hand side alone built.
 #[test]
 fn every_bound_is_at_most_the_built_estimate() {
-    let mut bounded = 0;
-    for (name, system) in every_spec() {
+    // A degenerate metric with a constant pivot: the reduced system is factorised numerically.
+    let degenerate = load_src(
+        "system Degenerate {
+            space x: R, y: R, theta: S1;
+            param m = 1, J = 0.1;
+            metric diag(0, m, J);
+            constraint dx + sin(theta) * dy;
+            morse 0.5 * (x^2 + y^2) + (1 - cos(theta));
+            gains kp = 4, kd = 2, ki = 0.3;
+            initial x = 0.5, y = 0.2, theta = 0.3;
+        }",
+    );
+    let mut specs = every_spec();
+    specs.push(("degenerate metric".to_string(), degenerate));
+    let mut bounded = Vec::new();
+    for (name, system) in specs {
         for r in RouteKind::all() {
             let options = nhpid_model::ModelOptions {
                 route: Some(r),
@@ -156,10 +170,14 @@ fn every_bound_is_at_most_the_built_estimate() {
             let c = m.route_costs()[0];
             assert!(c.built, "{name}, {}", r.name());
             assert!(c.bound <= c.estimate, "{name}, {}: {c:?}", r.name());
-            bounded += usize::from(c.bound > 0);
+            if c.bound > 0 {
+                bounded.push(r);
+            }
         }
     }
-    assert!(bounded > 5, "the bounds are tested where they are not zero");
+    for r in [RouteKind::KKT, RouteKind::REDUCED] {
+        assert!(bounded.contains(&r), "{} is tested where its bound is not zero", r.name());
+    }
 }
 
 /// The routes `auto` chose on every shipped spec and the N-trailer for N = 1…12 when it built

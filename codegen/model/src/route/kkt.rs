@@ -9,7 +9,6 @@ use crate::cost::CostModel;
 use crate::factorisation::{Factorisation, kkt_entries};
 use crate::ldl::ADJUGATE_MAX;
 use crate::matrix::Mat;
-use crate::plan::SolveCost;
 use crate::plan_builder::PlanBuilder;
 use nhpid_sym::{Ctx, Id};
 
@@ -47,18 +46,11 @@ impl Prepared for Full {
     /// matrix numerically at least once and solves with it at least once ([`KktSolver::kkt`]):
     /// those flops alone, weighed, bound its estimate from below.
     fn lower_bound(&self, geometry: &Geometry, cost: &CostModel) -> u64 {
-        let k = (geometry.g.rows + geometry.a.rows) as u64;
-        if k as usize <= ADJUGATE_MAX {
+        let k = geometry.g.rows + geometry.a.rows;
+        if k <= ADJUGATE_MAX {
             return 0;
         }
-        let numeric = SolveCost {
-            factors: 1,
-            solves: 1,
-            factor_flops: 2 * k * k * k / 3,
-            solve_flops: 2 * k * k,
-            ..Default::default()
-        };
-        cost.numeric(&numeric).floor() as u64
+        cost.one_numeric_solve(k)
     }
 
     fn solver<'a>(&'a self, geometry: &'a Geometry, _: Option<&'a SharedFactor>) -> Solver<'a> {

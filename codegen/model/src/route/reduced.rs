@@ -7,6 +7,7 @@ use super::{
     Solve, Solver, Unavailable,
 };
 use crate::blocks::Geometry;
+use crate::cost::CostModel;
 use crate::factorisation::{Factorisation, SharedSystem, kkt_entries};
 use crate::ldl::STRAIGHT_LINE_MAX;
 use crate::matrix::Mat;
@@ -54,6 +55,18 @@ impl Prepared for Elimination {
 
     fn divisors(&self) -> Vec<Id> {
         self.divisors.clone()
+    }
+
+    /// The reduced system `[[EᵀGE, Âᵀ], [Â, 0]]` is factorised straight-line only when `G` is
+    /// definite and it has at most [`STRAIGHT_LINE_MAX`] rows ([`Factorisation::new`]);
+    /// otherwise the right-hand side factorises it numerically and solves with it at least
+    /// once, which bounds its estimate from below as on the kkt route.
+    fn lower_bound(&self, geometry: &Geometry, cost: &CostModel) -> u64 {
+        let dim = self.free() + self.remaining.len();
+        if geometry.metric_invertible && dim <= STRAIGHT_LINE_MAX {
+            return 0;
+        }
+        cost.one_numeric_solve(dim)
     }
 
     fn solver<'a>(
