@@ -43,6 +43,33 @@ fn a_system_that_cannot_move_is_refused_by_every_command() {
     refused(&["check", &spec], 1, "d0.nhpid:4:16");
 }
 
+/// The spec language takes any `option projection` name; the model's route table refuses a
+/// misspelt one, located at the name with the closest route, under every command (and under
+/// `--route`, which does not hide the spec's error).
+#[test]
+fn a_misspelt_route_is_refused_at_its_name() {
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/specs/unicycle.nhpid"))
+            .unwrap()
+            .replace("    gains", "    option projection = recursiv;\n    gains");
+    let line = text.lines().position(|l| l.contains("recursiv;")).unwrap() + 1;
+    let spec = scratch("misspelt_route.nhpid", &text);
+    for args in [
+        vec!["check", &spec],
+        vec!["check", &spec, "--route", "kkt"],
+        vec!["generate", &spec],
+        vec!["simulate", &spec],
+    ] {
+        refused(
+            &args,
+            1,
+            "error[E0205]: `recursiv` is not a projection route",
+        );
+        refused(&args, 1, &format!("misspelt_route.nhpid:{line}:25"));
+        refused(&args, 1, "help: did you mean `recursive`?");
+    }
+}
+
 #[test]
 fn run_time_values_pass_the_spec_checks() {
     let u = "specs/unicycle.nhpid";

@@ -176,7 +176,11 @@ fn every_bound_is_at_most_the_built_estimate() {
         }
     }
     for r in [RouteKind::KKT, RouteKind::REDUCED] {
-        assert!(bounded.contains(&r), "{} is tested where its bound is not zero", r.name());
+        assert!(
+            bounded.contains(&r),
+            "{} is tested where its bound is not zero",
+            r.name()
+        );
     }
 }
 
