@@ -139,10 +139,23 @@ impl Block {
     /// inputs would otherwise be bound and unused in generated code. Steps other than
     /// computations are kept with everything they read.
     pub fn without_dead_values(mut self, ctx: &nhpid_sym::Ctx) -> Block {
+        // Every node reached from a live value, walked once for the whole block: the values
+        // share most of their subexpressions (a symbol per expression walk would cost the
+        // block's size times its number of values), and a target is live when it was reached.
         let mut live: nhpid_sym::HashSet<Id> = Default::default();
-        let mark = |live: &mut nhpid_sym::HashSet<Id>, e: Id| {
-            live.insert(e);
-            live.extend(ctx.symbols_in(e));
+        let mut stack: Vec<Id> = Vec::new();
+        let mut mark = |live: &mut nhpid_sym::HashSet<Id>, e: Id| {
+            stack.push(e);
+            while let Some(x) = stack.pop() {
+                if ctx.is_const(x) || !live.insert(x) {
+                    continue;
+                }
+                match ctx.node(x) {
+                    nhpid_sym::Node::Add(c) | nhpid_sym::Node::Mul(c) => stack.extend(c),
+                    nhpid_sym::Node::Pow(b, _) | nhpid_sym::Node::Func(_, b) => stack.push(b),
+                    nhpid_sym::Node::Sym { .. } | nhpid_sym::Node::Num(_) => {}
+                }
+            }
         };
         for e in self.output_exprs() {
             mark(&mut live, e);

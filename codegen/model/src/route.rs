@@ -385,18 +385,6 @@ impl<'a, D, F> EliminationSolver<'a, D, F> {
             shared,
         }
     }
-
-    /// `(u, μ)` on the full system: the elimination's own system has no multipliers.
-    pub fn full_kkt(
-        &self,
-        ctx: &mut Ctx,
-        pb: &mut PlanBuilder,
-        label: &str,
-        g: &[Id],
-        h: Option<&[Id]>,
-    ) -> (Vec<Id>, Vec<Id>) {
-        full_kkt(ctx, pb, (self.g, self.a, self.definite), label, g, h)
-    }
 }
 
 /// The full KKT solve `(u, μ)` with a factorisation made for this one solve: the multipliers

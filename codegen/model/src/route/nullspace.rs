@@ -4,7 +4,7 @@
 
 use super::{
     EliminationSolver, Prep, Prepared, RouteDef, RouteInfo, RouteKind, SharedFactor, Solve, Solver,
-    Unavailable,
+    Unavailable, full_kkt,
 };
 use crate::blocks::Geometry;
 use crate::factorisation::{Factorisation, SharedSystem};
@@ -124,7 +124,7 @@ impl Solve for BasisSolver<'_> {
         g: &[Id],
         h: Option<&[Id]>,
     ) -> (Vec<Id>, Vec<Id>) {
-        self.full_kkt(ctx, pb, label, g, h)
+        full_kkt(ctx, pb, (self.g, self.a, self.definite), label, g, h)
     }
 }
 

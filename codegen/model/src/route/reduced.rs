@@ -4,7 +4,7 @@
 
 use super::{
     Elimination, EliminationSolver, Prep, Prepared, RouteDef, RouteInfo, RouteKind, SharedFactor,
-    Solve, Solver, Unavailable,
+    Solve, Solver, Unavailable, full_kkt,
 };
 use crate::blocks::Geometry;
 use crate::cost::CostModel;
@@ -161,7 +161,7 @@ impl Solve for ReducedSolver<'_> {
         g: &[Id],
         h: Option<&[Id]>,
     ) -> (Vec<Id>, Vec<Id>) {
-        self.full_kkt(ctx, pb, label, g, h)
+        full_kkt(ctx, pb, (self.g, self.a, self.definite), label, g, h)
     }
 }
 
