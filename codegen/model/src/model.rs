@@ -187,7 +187,7 @@ impl Model {
     /// the cheapest candidate built), then every block on it.
     fn build(system: &System, options: &ModelOptions) -> Result<Model, Vec<Diagnostic>> {
         // An unknown `option projection` name is the spec's error, whatever `--route` says.
-        let spec_route = RouteKind::requested(&system.options.projection).map_err(|d| vec![d])?;
+        let spec_route = RouteKind::requested(&system.options.projection)?;
         let mut base = Base::derive(system, options)?;
         let requested = options.route.or(spec_route);
         let candidates = crate::choice::prepare(&mut base.prep(system), requested)?;

@@ -87,7 +87,9 @@ impl RouteKind {
     /// The route a spec's `option projection` asks for (`None`: auto). A name that is no
     /// route of the [`TABLE`] is refused at its span, with the closest route's name as help
     /// (the spec language accepts any name: the table is the one list of routes).
-    pub fn requested(p: &nhpid_spec::ProjectionRoute) -> Result<Option<RouteKind>, Diagnostic> {
+    pub fn requested(
+        p: &nhpid_spec::ProjectionRoute,
+    ) -> Result<Option<RouteKind>, Vec<Diagnostic>> {
         let name = match p {
             nhpid_spec::ProjectionRoute::Auto => return Ok(None),
             nhpid_spec::ProjectionRoute::Named(name) => name,
@@ -110,7 +112,7 @@ impl RouteKind {
         if let Some(s) = nhpid_spec::closest(&name.value, names.iter().copied()) {
             d = d.with_help(&format!("did you mean `{s}`?"));
         }
-        Err(d)
+        Err(vec![d])
     }
 
     pub(crate) fn def(self) -> &'static dyn RouteDef {
