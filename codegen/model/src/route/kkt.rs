@@ -1,13 +1,14 @@
 //! The kkt route: a factorisation of the whole KKT matrix `[[G, Aᵀ], [A, 0]]` in each block
 //! that solves (works for a degenerate metric).
 
-use super::{Prep, Prepared, RouteDef, RouteKind, SharedFactor, Solve, Solver, Unavailable};
+use super::{
+    Prep, Prepared, RouteDef, RouteInfo, RouteKind, SharedFactor, Solve, Solver, Unavailable,
+};
 use crate::blocks::Geometry;
 use crate::cost::CostModel;
 use crate::factorisation::{Factorisation, kkt_entries};
 use crate::ldl::ADJUGATE_MAX;
 use crate::matrix::Mat;
-use crate::plan::SolveCost;
 use crate::plan_builder::PlanBuilder;
 use nhpid_sym::{Ctx, Id};
 
@@ -23,16 +24,12 @@ pub(super) struct Kkt;
 struct Full;
 
 impl RouteDef for Kkt {
-    fn kind(&self) -> RouteKind {
-        RouteKind::KKT
-    }
-
-    fn summary(&self) -> &'static str {
-        "a numeric factorisation of the whole KKT matrix [[G, Aᵀ], [A, 0]] (any system; the metric need be definite only on D)"
-    }
-
-    fn unavailable_code(&self) -> &'static str {
-        nhpid_spec::codes::SYMBOLIC
+    fn info(&self) -> RouteInfo {
+        RouteInfo {
+            kind: RouteKind::KKT,
+            summary: "a numeric factorisation of the whole KKT matrix [[G, Aᵀ], [A, 0]] (any system; the metric need be definite only on D)",
+            unavailable_code: nhpid_spec::codes::SYMBOLIC,
+        }
     }
 
     fn prepare(&self, _: &mut Prep) -> Result<Box<dyn Prepared>, Unavailable> {
@@ -49,18 +46,11 @@ impl Prepared for Full {
     /// matrix numerically at least once and solves with it at least once ([`KktSolver::kkt`]):
     /// those flops alone, weighed, bound its estimate from below.
     fn lower_bound(&self, geometry: &Geometry, cost: &CostModel) -> u64 {
-        let k = (geometry.g.rows + geometry.a.rows) as u64;
-        if k as usize <= ADJUGATE_MAX {
+        let k = geometry.g.rows + geometry.a.rows;
+        if k <= ADJUGATE_MAX {
             return 0;
         }
-        let numeric = SolveCost {
-            factors: 1,
-            solves: 1,
-            factor_flops: 2 * k * k * k / 3,
-            solve_flops: 2 * k * k,
-            ..Default::default()
-        };
-        cost.numeric(&numeric).floor() as u64
+        cost.one_numeric_solve(k)
     }
 
     fn solver<'a>(&'a self, geometry: &'a Geometry, _: Option<&'a SharedFactor>) -> Solver<'a> {
