@@ -1118,7 +1118,7 @@ pub mod ntrailer1 {
             let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
             let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
             let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
-            let w = kp * (2.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th0))
+            let lyapunov_w = kp * (2.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th0))
                 + 0.5
                     * (m * (dx * t_4e8aee + dy * t_c4fb4b) + j * (dth0 * dth0)
                         + dth1 * t_e0116f)
@@ -1138,8 +1138,8 @@ pub mod ntrailer1 {
                 + w_sigma
                     * (p_dstar_d_v[0] * z_dx + p_dstar_d_v[1] * z_dy
                         + p_dstar_d_v[2] * z_dth0 + p_dstar_d_v[3] * z_dth1);
-            finite("lyapunov", &[&[w]])?;
-            Ok(w)
+            finite("lyapunov", &[&[lyapunov_w]])?;
+            Ok(lyapunov_w)
         }
 
         /// The exact time derivative `dW/dt` of the Lyapunov function along the closed loop (eq. `wdot`), with `W` itself.
@@ -1269,7 +1269,7 @@ pub mod ntrailer1 {
                             + 2.0 * z_dth1 * t_6154fb) + w_beta * t_e0116f
                         + w_sigma * t_cfcf4e)
                 + tangent[3] * (w_alpha * t_e0116f + w_sigma * t_06a694);
-            let w = kp * (2.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th0))
+            let lyapunov_w = kp * (2.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th0))
                 + w_alpha
                     * (m * (dx * t_1567cb + dy * t_43a214) + grad[2] * j * dth0
                         + dth1 * t_cfcf4e)
@@ -1285,8 +1285,8 @@ pub mod ntrailer1 {
                 + 0.5 * w_gamma
                     * (m * (z_dx * t_b72c7f + z_dy * t_9ab50a) + j * (z_dth0 * z_dth0)
                         + z_dth1 * t_06a694);
-            finite("lyapunov_rate", &[&[w_dot], &[w]])?;
-            Ok((w_dot, w))
+            finite("lyapunov_rate", &[&[w_dot], &[lyapunov_w]])?;
+            Ok((w_dot, lyapunov_w))
         }
 
         /// Diagnostics at one state: `V`, kinetic energy, the control `γ`, and the residuals `A v`, `A z`.
@@ -1323,18 +1323,23 @@ pub mod ntrailer1 {
             let j = self.j;
 
             // The control `γ`: the `pid` block.
-            let gamma = self.pid(q, v, z)?;
+            let pid_gamma = self.pid(q, v, z)?;
 
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
-            let v_2 = 2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1);
+            let morse_v = 2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1);
             let kinetic = 0.5
                 * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (m * (d * d) + j))
                     + m
                         * (dx * (2.0 * dx + d * dth1 * s_th1)
                             + dy * (2.0 * dy - d * dth1 * c_th1)) + j * (dth0 * dth0));
-            let gamma_2 = SVector::from([gamma[0], gamma[1], gamma[2], gamma[3]]);
+            let gamma = SVector::from([
+                pid_gamma[0],
+                pid_gamma[1],
+                pid_gamma[2],
+                pid_gamma[3],
+            ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
                 dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
@@ -1345,9 +1350,9 @@ pub mod ntrailer1 {
             ]);
             finite(
                 "observe",
-                &[&[v_2], &[kinetic], gamma_2.as_slice(), av.as_slice(), az.as_slice()],
+                &[&[morse_v], &[kinetic], gamma.as_slice(), av.as_slice(), az.as_slice()],
             )?;
-            Ok((v_2, kinetic, gamma_2, av, az))
+            Ok((morse_v, kinetic, gamma, av, az))
         }
 
         /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).

@@ -2775,7 +2775,8 @@ pub mod ntrailer3 {
             let gz5_0 = j * z_dth3 + d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3);
 
             let c_th0 = th0.cos();
-            let w = kp * (4.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th2 + c_th3 + c_th0))
+            let lyapunov_w = kp
+                * (4.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th2 + c_th3 + c_th0))
                 + w_alpha
                     * (p_dstar_d_v[0] * dx + p_dstar_d_v[1] * dy + p_dstar_d_v[2] * dth0
                         + p_dstar_d_v[3] * dth1 + p_dstar_d_v[4] * dth2
@@ -2793,8 +2794,8 @@ pub mod ntrailer3 {
                 + w_beta
                     * (adjp0x_v_0 * z_dx + adjp0y_v_0 * z_dy + gv2_0 * z_dth0
                         + gv3_0 * z_dth1 + gv4_0 * z_dth2 + gv5_0 * z_dth3);
-            finite("lyapunov", &[&[w]])?;
-            Ok(w)
+            finite("lyapunov", &[&[lyapunov_w]])?;
+            Ok(lyapunov_w)
         }
 
         /// The exact time derivative `dW/dt` of the Lyapunov function along the closed loop (eq. `wdot`), with `W` itself.
@@ -3186,7 +3187,8 @@ pub mod ntrailer3 {
                 + tangent[3] * (w_alpha * t_5c0458 + w_sigma * t_952dda)
                 + tangent[4] * (w_alpha * t_9b1de1 + w_sigma * t_1e3b3a)
                 + tangent[5] * (w_alpha * t_292889 + w_sigma * t_b5bf35);
-            let w = kp * (4.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th2 + c_th3 + c_th0))
+            let lyapunov_w = kp
+                * (4.0 + 0.5 * (x * x + y * y) - (c_th1 + c_th2 + c_th3 + c_th0))
                 + 0.5
                     * (m * (dx * t_d4f74f + dy * t_84ebc4) + j * (dth0 * dth0)
                         + dth1 * t_5c0458 + dth2 * t_9b1de1 + dth3 * t_292889)
@@ -3202,8 +3204,8 @@ pub mod ntrailer3 {
                 + w_sigma
                     * (m * (z_dx * t_490374 + z_dy * t_9c7283) + grad[2] * j * z_dth0
                         + z_dth1 * t_5615e8 + z_dth2 * t_7a8d86 + z_dth3 * t_601e05);
-            finite("lyapunov_rate", &[&[w_dot], &[w]])?;
-            Ok((w_dot, w))
+            finite("lyapunov_rate", &[&[w_dot], &[lyapunov_w]])?;
+            Ok((w_dot, lyapunov_w))
         }
 
         /// Diagnostics at one state: `V`, kinetic energy, the control `γ`, and the residuals `A v`, `A z`.
@@ -3246,7 +3248,7 @@ pub mod ntrailer3 {
             let j = self.j;
 
             // The control `γ`: the `pid` block.
-            let gamma = self.pid(q, v, z)?;
+            let pid_gamma = self.pid(q, v, z)?;
 
             let (s_th3, c_th3) = th3.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
@@ -3259,7 +3261,7 @@ pub mod ntrailer3 {
             let t_dc7f48 = c_th2 * c_th1 + s_th2 * s_th1;
             let t_87b134 = c_th2 * c_th2 + s_th2 * s_th2;
             let t_791ee1 = c_th3 * c_th3 + s_th3 * s_th3;
-            let v_2 = 4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1);
+            let morse_v = 4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1);
             let kinetic = 0.5
                 * (m
                     * (dx
@@ -3286,13 +3288,13 @@ pub mod ntrailer3 {
                             * (d * (dx * s_th3 - dy * c_th3)
                                 + d * d * (dth1 * t_0cb26f + dth2 * t_77c205))
                             + dth3 * (m * (d * d) + j)) + j * (dth0 * dth0));
-            let gamma_2 = SVector::from([
-                gamma[0],
-                gamma[1],
-                gamma[2],
-                gamma[3],
-                gamma[4],
-                gamma[5],
+            let gamma = SVector::from([
+                pid_gamma[0],
+                pid_gamma[1],
+                pid_gamma[2],
+                pid_gamma[3],
+                pid_gamma[4],
+                pid_gamma[5],
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
@@ -3312,9 +3314,9 @@ pub mod ntrailer3 {
             ]);
             finite(
                 "observe",
-                &[&[v_2], &[kinetic], gamma_2.as_slice(), av.as_slice(), az.as_slice()],
+                &[&[morse_v], &[kinetic], gamma.as_slice(), av.as_slice(), az.as_slice()],
             )?;
-            Ok((v_2, kinetic, gamma_2, av, az))
+            Ok((morse_v, kinetic, gamma, av, az))
         }
 
         /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).

@@ -1443,7 +1443,7 @@ pub mod spherical_robot {
             // `P_{D*} dV`: the `projected_gradient` block.
             let (_, p_dstar_d_v) = self.projected_gradient(q)?;
 
-            let w = 0.5 * kp * kx * (x * x + y * y)
+            let lyapunov_w = 0.5 * kp * kx * (x * x + y * y)
                 + w_beta
                     * (j0 * w0 * z_w0 + j1 * w1 * z_w1 + j2 * w2 * z_w2
                         + m * (dx * z_dx + dy * z_dy))
@@ -1460,8 +1460,8 @@ pub mod spherical_robot {
                     * (p_dstar_d_v[0] * z_w0 + p_dstar_d_v[1] * z_w1
                         + p_dstar_d_v[2] * z_w2 + p_dstar_d_v[3] * z_dx
                         + p_dstar_d_v[4] * z_dy);
-            finite("lyapunov", &[&[w]])?;
-            Ok(w)
+            finite("lyapunov", &[&[lyapunov_w]])?;
+            Ok(lyapunov_w)
         }
 
         /// The exact time derivative `dW/dt` of the Lyapunov function along the closed loop (eq. `wdot`), with `W` itself.
@@ -1567,7 +1567,7 @@ pub mod spherical_robot {
                         + v_dot[4] * (dy + w_beta * z_dy + grad[4] * w_alpha)
                         + tangent[4] * (dy * w_alpha + w_sigma * z_dy)
                         + z_dot[4] * (dy * w_beta + w_gamma * z_dy + grad[4] * w_sigma));
-            let w = 0.5 * kp * kx * (x * x + y * y)
+            let lyapunov_w = 0.5 * kp * kx * (x * x + y * y)
                 + w_beta
                     * (j0 * w0 * z_w0 + j1 * w1 * z_w1 + j2 * w2 * z_w2
                         + m * (dx * z_dx + dy * z_dy))
@@ -1583,8 +1583,8 @@ pub mod spherical_robot {
                 + w_sigma
                     * (grad[0] * j0 * z_w0 + grad[1] * j1 * z_w1 + grad[2] * j2 * z_w2
                         + m * (grad[3] * z_dx + grad[4] * z_dy));
-            finite("lyapunov_rate", &[&[w_dot], &[w]])?;
-            Ok((w_dot, w))
+            finite("lyapunov_rate", &[&[w_dot], &[lyapunov_w]])?;
+            Ok((w_dot, lyapunov_w))
         }
 
         /// Diagnostics at one state: `V`, kinetic energy, the control `γ`, and the residuals `A v`, `A z`.
@@ -1631,18 +1631,18 @@ pub mod spherical_robot {
             let kx = self.kx;
 
             // The control `γ`: the `pid` block.
-            let gamma = self.pid(q, v, z)?;
+            let pid_gamma = self.pid(q, v, z)?;
 
-            let v_2 = 0.5 * kx * (x * x + y * y);
+            let morse_v = 0.5 * kx * (x * x + y * y);
             let kinetic = 0.5
                 * (j0 * (w0 * w0) + j1 * (w1 * w1) + j2 * (w2 * w2)
                     + m * (dx * dx + dy * dy));
-            let gamma_2 = SVector::from([
-                gamma[0],
-                gamma[1],
-                gamma[2],
-                gamma[3],
-                gamma[4],
+            let gamma = SVector::from([
+                pid_gamma[0],
+                pid_gamma[1],
+                pid_gamma[2],
+                pid_gamma[3],
+                pid_gamma[4],
             ]);
             let av = SVector::from([
                 r * -(q10 * w0 + q11 * w1 + q12 * w2) + dx,
@@ -1654,9 +1654,9 @@ pub mod spherical_robot {
             ]);
             finite(
                 "observe",
-                &[&[v_2], &[kinetic], gamma_2.as_slice(), av.as_slice(), az.as_slice()],
+                &[&[morse_v], &[kinetic], gamma.as_slice(), av.as_slice(), az.as_slice()],
             )?;
-            Ok((v_2, kinetic, gamma_2, av, az))
+            Ok((morse_v, kinetic, gamma, av, az))
         }
 
         /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).

@@ -560,7 +560,7 @@ pub mod unicycle {
                 + v_dot[2] * (j * (dtheta + w_beta * z_dtheta) + w_alpha * s_theta)
                 + z_dot[2]
                     * (j * (dtheta * w_beta + w_gamma * z_dtheta) + w_sigma * s_theta);
-            let w = w_alpha
+            let lyapunov_w = w_alpha
                 * (dx * (x - s_theta * t_869ca7) + dy * (y + c_theta * t_869ca7)
                     + dtheta * s_theta)
                 + w_sigma
@@ -571,7 +571,7 @@ pub mod unicycle {
                 + 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta))
                 + 0.5 * w_gamma
                     * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta));
-            (w_dot, w)
+            (w_dot, lyapunov_w)
         }
 
         /// Diagnostics at one state: `V`, kinetic energy, the control `γ`, and the residuals `A v`, `A z`.
@@ -597,14 +597,14 @@ pub mod unicycle {
             let j = self.j;
 
             // The control `γ`: the `pid` block.
-            let gamma = self.pid(q, v, z);
+            let pid_gamma = self.pid(q, v, z);
             let (s_theta, c_theta) = theta.sin_cos();
-            let v_2 = 1.0 + 0.5 * (x * x + y * y) - c_theta;
+            let morse_v = 1.0 + 0.5 * (x * x + y * y) - c_theta;
             let kinetic = 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta));
-            let gamma_2 = SVector::from([gamma[0], gamma[1], gamma[2]]);
+            let gamma = SVector::from([pid_gamma[0], pid_gamma[1], pid_gamma[2]]);
             let av = SVector::from([dx * s_theta - dy * c_theta]);
             let az = SVector::from([z_dx * s_theta - z_dy * c_theta]);
-            (v_2, kinetic, gamma_2, av, az)
+            (morse_v, kinetic, gamma, av, az)
         }
 
         /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).

@@ -693,7 +693,7 @@ pub mod unicycle_circle {
                                 + t_9cc746 * (s_8a265d - s_theta * t_ed8870))
                             + rate * rate * (c_1dfd12 * t_518bbe + s_8a265d * t_2ea7cb))
                         - rate * c_3944cf * t_f23349);
-            let w = w_beta
+            let lyapunov_w = w_beta
                 * (m * (z_dx * t_9cc746 + z_dy * t_6ef203) + j * z_dtheta * t_f23349)
                 + 0.5 * w_gamma
                     * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta))
@@ -706,7 +706,7 @@ pub mod unicycle_circle {
                         - c_3944cf)
                 + w_alpha
                     * (t_2ea7cb * t_6ef203 + s_ac1f5e * t_f23349 + t_9cc746 * t_518bbe);
-            (w_dot, w)
+            (w_dot, lyapunov_w)
         }
 
         /// Diagnostics at one state: `V`, kinetic energy, the control `γ`, and the residuals `A v`, `A z`.
@@ -736,18 +736,19 @@ pub mod unicycle_circle {
             let time = t;
 
             // The control `γ`: the `pid` block.
-            let gamma = self.pid(q, v, z, t);
+            let pid_gamma = self.pid(q, v, z, t);
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
             let t_134469 = y - radius * s_8a265d;
             let t_857ca4 = x - radius * c_1dfd12;
             let c_3944cf = (theta - (1.5707963267948966 + rate * time)).cos();
             let (s_theta, c_theta) = theta.sin_cos();
-            let v_2 = 1.0 + 0.5 * (t_134469 * t_134469 + t_857ca4 * t_857ca4) - c_3944cf;
+            let morse_v = 1.0 + 0.5 * (t_134469 * t_134469 + t_857ca4 * t_857ca4)
+                - c_3944cf;
             let kinetic = 0.5 * (m * (dx * dx + dy * dy) + j * (dtheta * dtheta));
-            let gamma_2 = SVector::from([gamma[0], gamma[1], gamma[2]]);
+            let gamma = SVector::from([pid_gamma[0], pid_gamma[1], pid_gamma[2]]);
             let av = SVector::from([dx * s_theta - dy * c_theta]);
             let az = SVector::from([z_dx * s_theta - z_dy * c_theta]);
-            (v_2, kinetic, gamma_2, av, az)
+            (morse_v, kinetic, gamma, av, az)
         }
 
         /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).

@@ -47,6 +47,25 @@ pub fn snake_case(name: &str) -> String {
     }
 }
 
+/// The paper's capital one-letter quantities and the locals that bind them: lower-cased, each
+/// would be another quantity's name (`v` the velocity, `w` an SE(2) factor's angular velocity,
+/// `g` a gravity parameter), and a counter suffix (`v_2`) reads like a component index. Named by
+/// what they are, the same in every spec and every method.
+const CAPITAL_QUANTITIES: &[(&str, &str)] = &[
+    ("A", "constraint_a"),
+    ("G", "metric_g"),
+    ("V", "morse_v"),
+    ("W", "lyapunov_w"),
+];
+
+/// The local that binds a block output named `name` (`gamma`, `Av` → `av`; `V` → `morse_v`).
+pub fn output_local(name: &str) -> String {
+    match CAPITAL_QUANTITIES.iter().find(|(q, _)| *q == name) {
+        Some((_, local)) => local.to_string(),
+        None => snake_case(name),
+    }
+}
+
 /// The six hex digits of a content hash used in temporary names.
 pub fn short_hash(key: u64, digits: usize) -> String {
     format!("{key:016x}")[..digits].to_string()
@@ -119,6 +138,14 @@ mod tests {
         ] {
             assert_eq!(snake_case(a), b, "{a}");
         }
+    }
+
+    #[test]
+    fn capital_quantities_are_named_by_meaning() {
+        assert_eq!(output_local("V"), "morse_v");
+        assert_eq!(output_local("W"), "lyapunov_w");
+        assert_eq!(output_local("W_dot"), "w_dot");
+        assert_eq!(output_local("Av"), "av");
     }
 
     #[test]

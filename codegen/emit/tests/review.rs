@@ -167,3 +167,146 @@ fn outputs_keep_their_names_where_only_other_methods_use_them() {
     assert!(d.contains("Ok((gamma, u, z_next))"), "controller_step");
     assert!(!d.contains("gamma_3") && !d.contains("u_2"));
 }
+
+/// Every spec under `specs/` (path relative to it, text), sorted.
+fn every_shipped_spec() -> Vec<(String, String)> {
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for entry in std::fs::read_dir(dir).expect("specs/") {
+            let path = entry.expect("entry").path();
+            if path.is_dir() {
+                walk(&path, out);
+            } else if path.extension().is_some_and(|x| x == "nhpid") {
+                out.push(path);
+            }
+        }
+    }
+    let root = std::path::PathBuf::from(format!("{}/../../specs", env!("CARGO_MANIFEST_DIR")));
+    let mut paths = Vec::new();
+    walk(&root, &mut paths);
+    paths.sort();
+    paths
+        .into_iter()
+        .map(|p| {
+            let rel = p
+                .strip_prefix(&root)
+                .unwrap()
+                .to_string_lossy()
+                .into_owned();
+            (rel, std::fs::read_to_string(&p).expect("spec"))
+        })
+        .collect()
+}
+
+/// A function's signature and body.
+type Function = (syn::Signature, syn::Block);
+
+/// The names a function binds: its parameters and the `let`s of its body.
+fn bound_names((sig, block): &Function) -> Vec<String> {
+    fn pat(p: &syn::Pat, out: &mut Vec<String>) {
+        match p {
+            syn::Pat::Ident(i) => out.push(i.ident.to_string()),
+            syn::Pat::Tuple(t) => t.elems.iter().for_each(|e| pat(e, out)),
+            syn::Pat::Type(t) => pat(&t.pat, out),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for input in &sig.inputs {
+        if let syn::FnArg::Typed(t) = input {
+            pat(&t.pat, &mut out);
+        }
+    }
+    for stmt in &block.stmts {
+        if let syn::Stmt::Local(l) = stmt {
+            pat(&l.pat, &mut out);
+        }
+    }
+    out
+}
+
+/// The identifiers a function returns: its tail `x`, `(x, y)`, `Ok(x)` or `Ok((x, y))`.
+fn returned_names((_, block): &Function) -> Vec<String> {
+    fn expr(e: &syn::Expr, out: &mut Vec<String>) {
+        match e {
+            syn::Expr::Path(p) => out.extend(p.path.get_ident().map(|i| i.to_string())),
+            syn::Expr::Tuple(t) => t.elems.iter().for_each(|e| expr(e, out)),
+            syn::Expr::Call(c) if matches!(&*c.func, syn::Expr::Path(p) if p.path.is_ident("Ok")) => {
+                c.args.iter().for_each(|e| expr(e, out))
+            }
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    if let Some(syn::Stmt::Expr(e, None)) = block.stmts.last() {
+        expr(e, &mut out);
+    }
+    out
+}
+
+/// Every function of a file (free, in `impl`s, in modules).
+fn functions(items: &[syn::Item], out: &mut Vec<Function>) {
+    for item in items {
+        match item {
+            syn::Item::Fn(f) => out.push((f.sig.clone(), (*f.block).clone())),
+            syn::Item::Mod(m) => functions(m.content.as_ref().map_or(&[][..], |c| &c.1), out),
+            syn::Item::Impl(i) => out.extend(i.items.iter().filter_map(|it| match it {
+                syn::ImplItem::Fn(f) => Some((f.sig.clone(), f.block.clone())),
+                _ => None,
+            })),
+            _ => {}
+        }
+    }
+}
+
+/// Returned values named `NAME_k` where `NAME` is bound in the same function: the paper
+/// quantity `NAME` took the name first and the output got a counter.
+fn counter_named_outputs(code: &str) -> Vec<String> {
+    let file = syn::parse_file(code).expect("the generated code parses");
+    let mut fns = Vec::new();
+    functions(&file.items, &mut fns);
+    let mut found = Vec::new();
+    for f in &fns {
+        let bound = bound_names(f);
+        for name in returned_names(f) {
+            let Some((base, k)) = name.rsplit_once('_') else {
+                continue;
+            };
+            if k.chars().all(|c| c.is_ascii_digit()) && bound.iter().any(|b| b == base) {
+                found.push(format!("{}: `{name}` next to `{base}`", f.0.ident));
+            }
+        }
+    }
+    found
+}
+
+/// An output is named by the quantity it is, never by a name in scope plus a counter (`v_2`
+/// next to the velocity `v` for the Morse value `V`, `gamma_2` next to the `gamma` read from
+/// `pid`), in the simulation module and the controller of every shipped spec.
+#[test]
+fn no_output_is_a_bound_name_with_a_counter_suffix() {
+    assert!(counter_named_outputs("fn f(v: u8) -> u8 { let v_2 = v; v_2 }").len() == 1);
+    let mut found = Vec::new();
+    for (rel, src) in every_shipped_spec() {
+        let sim = generate(&src, &rel);
+        let controller =
+            nhpid_emit::generate_controller(&src, &rel, &nhpid_emit::ControllerOptions::default())
+                .unwrap_or_else(|d| panic!("{}", nhpid_spec::render(&d, &rel, &src)))
+                .code;
+        for (what, code) in [("module", sim), ("controller", controller)] {
+            found.extend(
+                counter_named_outputs(&code)
+                    .into_iter()
+                    .map(|f| format!("{rel} ({what}): {f}")),
+            );
+        }
+    }
+    assert!(found.is_empty(), "{}", found.join("\n"));
+}
+
+/// The Morse value and the control `observe` returns read as what they are.
+#[test]
+fn observe_returns_the_morse_value_and_the_control_by_name() {
+    let d = generate(&spec("diffdrive.nhpid"), "d");
+    assert!(d.contains("let pid_gamma = self.pid(q, v, z);"), "{d}");
+    assert!(d.contains("(morse_v, kinetic, gamma, av, az)"));
+}

@@ -267,7 +267,7 @@ impl<'p, 'a> Body<'p, 'a> {
             at += o.exprs.len();
             let es: Vec<Expr> = ops.iter().map(|op| self.printer.operand_tree(op)).collect();
             values.push(self.printer.place(output_value(o, es)));
-            let id = ident(&naming.scope.claim(&crate::names::snake_case(&o.name)));
+            let id = ident(&naming.scope.claim(&crate::names::output_local(&o.name)));
             slices.push(if o.scalar {
                 quote!(&[#id])
             } else {

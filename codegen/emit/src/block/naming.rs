@@ -9,7 +9,7 @@ use super::collect::{Collected, Source, callee_of};
 use crate::block::reserved_in;
 use crate::expr::{InputRef, ident};
 use crate::layout::SystemNames;
-use crate::names::{Scope, snake_case};
+use crate::names::{Scope, output_local, snake_case};
 use nhpid_model::{Block, InputGroup, Model, Step};
 use nhpid_sym::{HashMap, Id};
 use proc_macro2::{Literal, TokenStream};
@@ -84,8 +84,7 @@ impl Naming {
             };
             let entry = calls.entry((step, output)).or_insert_with(|| "_".into());
             if collected.used(k) && entry == "_" {
-                let o = &callee_of(model, callee).outputs[output];
-                *entry = scope.claim(&snake_case(&o.name));
+                *entry = scope.claim(&call_local(block, callee_of(model, callee), output));
             }
         }
         let mut computed = HashMap::default();
@@ -131,6 +130,19 @@ impl Naming {
             calls,
             computed,
         }
+    }
+}
+
+/// The local of output `output` of a called block: the output's own name or, when the caller
+/// returns an output of that name (`observe` returns the control `gamma` it reads from `pid`),
+/// the callee's name first (`pid_gamma`), so the caller's output keeps the quantity's name
+/// rather than a counter suffix.
+fn call_local(caller: &Block, callee: &Block, output: usize) -> String {
+    let own = output_local(&callee.outputs[output].name);
+    if caller.outputs.iter().any(|o| output_local(&o.name) == own) {
+        format!("{}_{own}", callee.kind.name())
+    } else {
+        own
     }
 }
 
