@@ -208,6 +208,17 @@ fn c_and_cxx_callers_match_the_rust_update_bit_for_bit() {
         return;
     }
     let dir = scratch_dir();
+    write_scratch_crate(&dir);
+    let built = build_scratch_crate(&dir);
+    for case in &CASES {
+        let program = compile_c_program(case, &dir, &built, (cc, cxx));
+        run_and_compare(case, &program, &built.reference);
+    }
+}
+
+/// The scratch crate: every case's generated controller (with its header) as a module of the
+/// library, and the Rust reference driver of every case in `main.rs`.
+fn write_scratch_crate(dir: &Path) {
     let src = dir.join("src");
     write(
         &dir.join("Cargo.toml"),
@@ -225,56 +236,11 @@ fn c_and_cxx_callers_match_the_rust_update_bit_for_bit() {
     let mut lib = String::from("#![deny(warnings)]\n");
     let mut main = String::new();
     for case in &CASES {
-        let rs = src.join(format!("{}.rs", case.name));
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_nhpid"));
-        cmd.current_dir(root())
-            .args(["generate", case.spec, "--controller", "--c-api", "-o"])
-            .arg(&rs)
-            .args(["--c-prefix", case.name]);
-        if case.f32 {
-            cmd.args(["--float", "f32"]);
-        }
-        run(&mut cmd);
-        let code = std::fs::read_to_string(&rs).unwrap();
-        let header = std::fs::read_to_string(src.join(format!("{}.h", case.name))).unwrap();
-        assert!(
-            header.contains(&format!("{}_update(", case.name)),
-            "{header}"
-        );
-        let real = if case.f32 { "float" } else { "double" };
-        assert!(
-            header.contains(&format!("const {real} *q")),
-            "the header's real type is {real}:\n{header}"
-        );
-        let ty = format!(
-            "{}Controller",
-            item_name(&code, "pub struct ", "Controller {")
-        );
-        let api = format!("{}_c_api", item_name(&code, "pub mod ", "_c_api {"));
         lib.push_str(&format!(
             "pub mod {n} {{\n    include!(\"{n}.rs\");\n}}\n",
             n = case.name
         ));
-        let (rreal, width) = if case.f32 {
-            ("f32", "8")
-        } else {
-            ("f64", "16")
-        };
-        let inputs = header.contains(&format!("#define {}_INPUTS 0", case.name.to_uppercase()));
-        let u_line = if inputs {
-            ""
-        } else {
-            "out.u.iter().for_each(|x| line.push_str(&hex(*x)));"
-        };
-        main.push_str(
-            &RUST_DRIVER
-                .replace("@NAME@", case.name)
-                .replace("@API@", &api)
-                .replace("@TYPE@", &ty)
-                .replace("@REAL@", rreal)
-                .replace("@WIDTH@", width)
-                .replace("@U_LINE@", u_line),
-        );
+        main.push_str(&rust_driver(case, &src));
     }
     write(&src.join("lib.rs"), &lib);
     main.push_str(&format!(
@@ -285,85 +251,159 @@ fn c_and_cxx_callers_match_the_rust_update_bit_for_bit() {
             .collect::<String>()
     ));
     write(&src.join("main.rs"), &main);
+}
+
+/// Generates `case`'s controller and header into `src` with `nhpid generate`, checks the
+/// header's names and real type, and returns the case's [`RUST_DRIVER`].
+fn rust_driver(case: &Case, src: &Path) -> String {
+    let rs = src.join(format!("{}.rs", case.name));
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_nhpid"));
+    cmd.current_dir(root())
+        .args(["generate", case.spec, "--controller", "--c-api", "-o"])
+        .arg(&rs)
+        .args(["--c-prefix", case.name]);
+    if case.f32 {
+        cmd.args(["--float", "f32"]);
+    }
+    run(&mut cmd);
+    let code = std::fs::read_to_string(&rs).unwrap();
+    let header = std::fs::read_to_string(src.join(format!("{}.h", case.name))).unwrap();
+    assert!(
+        header.contains(&format!("{}_update(", case.name)),
+        "{header}"
+    );
+    let real = if case.f32 { "float" } else { "double" };
+    assert!(
+        header.contains(&format!("const {real} *q")),
+        "the header's real type is {real}:\n{header}"
+    );
+    let ty = format!(
+        "{}Controller",
+        item_name(&code, "pub struct ", "Controller {")
+    );
+    let api = format!("{}_c_api", item_name(&code, "pub mod ", "_c_api {"));
+    let (rreal, width) = if case.f32 {
+        ("f32", "8")
+    } else {
+        ("f64", "16")
+    };
+    let inputs = header.contains(&format!("#define {}_INPUTS 0", case.name.to_uppercase()));
+    let u_line = if inputs {
+        ""
+    } else {
+        "out.u.iter().for_each(|x| line.push_str(&hex(*x)));"
+    };
+    RUST_DRIVER
+        .replace("@NAME@", case.name)
+        .replace("@API@", &api)
+        .replace("@TYPE@", &ty)
+        .replace("@REAL@", rreal)
+        .replace("@WIDTH@", width)
+        .replace("@U_LINE@", u_line)
+}
+
+/// What building the scratch crate gives: the staticlib the C side links and the Rust
+/// reference binary.
+struct Built {
+    target: PathBuf,
+    staticlib: PathBuf,
+    reference: PathBuf,
+}
+
+/// `cargo build` of the scratch crate, in its own target directory.
+fn build_scratch_crate(dir: &Path) -> Built {
     let target = dir.join("target");
     run(
         Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
-            .current_dir(&dir)
+            .current_dir(dir)
             .env("CARGO_TARGET_DIR", &target)
             .args(["build", "--offline", "--quiet"]),
     );
-    let staticlib = target.join("debug/libc_abi_scratch.a");
-    let reference = target.join("debug/c_abi_scratch");
-    for case in &CASES {
-        let upper = case.name.to_uppercase();
-        let (real, bits, fmt) = if case.f32 {
-            ("float", "uint32_t", "\"%08\" PRIx32")
-        } else {
-            ("double", "uint64_t", "\"%016\" PRIx64")
-        };
-        let fill = |t: &str| {
-            t.replace("@PU@", &format!("{upper}_"))
-                .replace("@P@", &format!("{}_", case.name))
-                .replace("@NAME@", case.name)
-                .replace("@REAL@", real)
-                .replace("@BITS@", bits)
-                .replace("@FMT@", fmt)
-        };
-        let c_file = src.join(format!("{}_main.c", case.name));
-        let cxx_file = src.join(format!("{}_unit.cpp", case.name));
-        write(&c_file, &fill(C_DRIVER));
-        write(&cxx_file, &fill(CXX_UNIT));
-        let c_obj = target.join(format!("{}_main.o", case.name));
-        let cxx_obj = target.join(format!("{}_unit.o", case.name));
-        let program = target.join(format!("{}_c", case.name));
-        run(Command::new(cc)
-            .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c"])
-            .arg(&c_file)
-            .arg("-o")
-            .arg(&c_obj));
-        run(Command::new(cxx)
-            .args([
-                "-std=c++17",
-                "-Wall",
-                "-Wextra",
-                "-Werror",
-                "-pedantic",
-                "-c",
-            ])
-            .arg(&cxx_file)
-            .arg("-o")
-            .arg(&cxx_obj));
-        run(Command::new(cxx)
-            .arg(&c_obj)
-            .arg(&cxx_obj)
-            .arg(&staticlib)
-            .args(["-lpthread", "-ldl", "-lm", "-o"])
-            .arg(&program));
-        let from_c = run(&mut Command::new(&program));
-        let from_rust = run(Command::new(&reference).arg(case.name));
-        let lines: Vec<&str> = from_c.lines().collect();
-        assert_eq!(lines.len(), 4 + 1000, "{from_c}");
-        // The sequence exercises what it claims: the setters' codes, updates that succeed and
-        // saturate, the refused `dt = 0`.
-        assert_eq!(lines[1], "cxx 0", "C++ unit");
-        assert_eq!(lines[2], "limit 0 5 5");
-        assert_eq!(lines[3], "param 0 4 5");
-        let ok = lines[4..].iter().filter(|l| l.starts_with("0 ")).count();
-        assert!(ok >= 990, "{ok} successful updates of 1000:\n{from_c}");
-        assert_eq!(lines[4 + 500], "3", "dt = 0 is an invalid input");
-        assert!(
-            lines[4..]
-                .iter()
-                .any(|l| l.ends_with(" 1") || l.contains(" 1 ")),
-            "no sample saturated"
-        );
-        assert!(
-            from_c == from_rust,
-            "{}: the C caller and the Rust update differ; first difference:\n{:?}",
-            case.name,
-            from_c.lines().zip(from_rust.lines()).find(|(a, b)| a != b)
-        );
+    Built {
+        staticlib: target.join("debug/libc_abi_scratch.a"),
+        reference: target.join("debug/c_abi_scratch"),
+        target,
     }
+}
+
+/// `case`'s C driver and C++ unit, compiled with warnings as errors and linked against the
+/// staticlib: the program's path.
+fn compile_c_program(case: &Case, dir: &Path, built: &Built, (cc, cxx): (&str, &str)) -> PathBuf {
+    let (src, target) = (dir.join("src"), &built.target);
+    let upper = case.name.to_uppercase();
+    let (real, bits, fmt) = if case.f32 {
+        ("float", "uint32_t", "\"%08\" PRIx32")
+    } else {
+        ("double", "uint64_t", "\"%016\" PRIx64")
+    };
+    let fill = |t: &str| {
+        t.replace("@PU@", &format!("{upper}_"))
+            .replace("@P@", &format!("{}_", case.name))
+            .replace("@NAME@", case.name)
+            .replace("@REAL@", real)
+            .replace("@BITS@", bits)
+            .replace("@FMT@", fmt)
+    };
+    let c_file = src.join(format!("{}_main.c", case.name));
+    let cxx_file = src.join(format!("{}_unit.cpp", case.name));
+    write(&c_file, &fill(C_DRIVER));
+    write(&cxx_file, &fill(CXX_UNIT));
+    let c_obj = target.join(format!("{}_main.o", case.name));
+    let cxx_obj = target.join(format!("{}_unit.o", case.name));
+    let program = target.join(format!("{}_c", case.name));
+    run(Command::new(cc)
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c"])
+        .arg(&c_file)
+        .arg("-o")
+        .arg(&c_obj));
+    run(Command::new(cxx)
+        .args([
+            "-std=c++17",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-c",
+        ])
+        .arg(&cxx_file)
+        .arg("-o")
+        .arg(&cxx_obj));
+    run(Command::new(cxx)
+        .arg(&c_obj)
+        .arg(&cxx_obj)
+        .arg(&built.staticlib)
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(&program));
+    program
+}
+
+/// Runs `case`'s C program and the Rust reference: the sequence exercises what it claims, and
+/// the two outputs are the same bytes.
+fn run_and_compare(case: &Case, program: &Path, reference: &Path) {
+    let from_c = run(&mut Command::new(program));
+    let from_rust = run(Command::new(reference).arg(case.name));
+    let lines: Vec<&str> = from_c.lines().collect();
+    assert_eq!(lines.len(), 4 + 1000, "{from_c}");
+    // The sequence exercises what it claims: the setters' codes, updates that succeed and
+    // saturate, the refused `dt = 0`.
+    assert_eq!(lines[1], "cxx 0", "C++ unit");
+    assert_eq!(lines[2], "limit 0 5 5");
+    assert_eq!(lines[3], "param 0 4 5");
+    let ok = lines[4..].iter().filter(|l| l.starts_with("0 ")).count();
+    assert!(ok >= 990, "{ok} successful updates of 1000:\n{from_c}");
+    assert_eq!(lines[4 + 500], "3", "dt = 0 is an invalid input");
+    assert!(
+        lines[4..]
+            .iter()
+            .any(|l| l.ends_with(" 1") || l.contains(" 1 ")),
+        "no sample saturated"
+    );
+    assert!(
+        from_c == from_rust,
+        "{}: the C caller and the Rust update differ; first difference:\n{:?}",
+        case.name,
+        from_c.lines().zip(from_rust.lines()).find(|(a, b)| a != b)
+    );
 }
 
 #[test]
