@@ -19,6 +19,11 @@ pub use crate::factor::KindOps;
 
 /// The kind of one factor of the configuration space, as the runtime sees it; its operations
 /// are [`FactorKind::ops`]. The variants are named by the spec keywords.
+///
+/// The spec crate has its own `FactorKind` with the same variants (its syntax and symbols; this
+/// one holds the numerics): the runtime never depends on the generator, and no crate both
+/// depend on exists to hold one definition. `tests/analysis/factor_groups.rs` fails if the two
+/// drift apart.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum FactorKind {
     /// A real coordinate: one config slot, one frame velocity, additive update.

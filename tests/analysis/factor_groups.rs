@@ -147,21 +147,40 @@ fn free_rigid_body_on_se3_conserves_energy_and_momentum() {
     assert!((last.state.q[9] - x0.q[9]).abs() > 0.1);
 }
 
-/// The spec and the runtime describe the same kinds: every spec kind has a runtime kind of the
-/// same keyword with as many slots and frame velocities.
+/// The spec and the runtime describe the same kinds (the two `FactorKind`s, one per side of the
+/// generator/runtime divide, docs/adding-a-factor.md): the same variants, named by the same
+/// keywords, in the same order, each with as many slots and frame velocities and the same
+/// identity. A kind added, renamed or reshaped on one side only fails here.
 #[test]
 fn every_spec_kind_has_a_runtime_kind_of_the_same_shape() {
-    for &kind in nhpid_spec::factors::KINDS {
-        let r = nhpid::interp::runtime_kind(kind);
+    let (spec, runtime) = (nhpid_spec::factors::KINDS, nhpid::runtime::KINDS);
+    assert_eq!(spec.len(), runtime.len(), "{spec:?} against {runtime:?}");
+    for (&kind, &r) in spec.iter().zip(runtime) {
+        assert_eq!(
+            nhpid::interp::runtime_kind(kind),
+            r,
+            "{kind:?}: the same order"
+        );
+        assert_eq!(
+            format!("{r:?}"),
+            format!("{kind:?}"),
+            "the same variant name"
+        );
         assert_eq!(r.ops().keyword(), kind.keyword());
+        assert_eq!(
+            format!("{kind:?}"),
+            kind.keyword(),
+            "a variant is named by its keyword"
+        );
+        assert_eq!(
+            nhpid_spec::FactorKind::from_keyword(r.ops().keyword()),
+            Some(kind),
+            "{r:?}: the way back"
+        );
         assert_eq!(r.config_len(), kind.config_len(), "{kind:?}");
         assert_eq!(r.frame_dim(), kind.frame_dim(), "{kind:?}");
         let mut q = vec![0.0; r.config_len()];
         r.ops().identity(&mut q);
         assert_eq!(q, kind.desc().identity(), "{kind:?}: the same identity");
     }
-    assert_eq!(
-        nhpid_spec::factors::KINDS.len(),
-        nhpid::runtime::KINDS.len()
-    );
 }

@@ -18,7 +18,15 @@ mod so3;
 pub use so3::{hat_unit, rotvec};
 
 /// The kinds of factor the language knows; [`FactorKind::desc`] gives each one's description.
-/// The variant's name is its keyword (the runtime's `FactorKind` has the same variants).
+/// The variant's name is its keyword.
+///
+/// The runtime has its own `nhpid_runtime::FactorKind` with the same variants, on purpose: the
+/// runtime (what generated code depends on) never depends on the generator, this crate (the
+/// parser) has no reason to pull in the runtime's nalgebra and serde, and no crate both depend
+/// on exists to hold one definition. Each side describes the kind for its own work (here the
+/// syntax and symbols, there the numerics); they meet only by keyword
+/// (`nhpid::interp::runtime_kind`), and `tests/analysis/factor_groups.rs` fails if the two
+/// drift apart (variants, names, order, slots, frame velocities, identity).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum FactorKind {
     /// The real line: a scalar coordinate, frame `∂/∂s`.
