@@ -236,7 +236,8 @@ impl Run {
         if !self.continuous {
             return None;
         }
-        let limits = spec_limits(model, &self.sys);
+        // A limit the run's parameters make invalid is refused by a sampled run only.
+        let limits = spec_limits(model, &self.sys).ok()?;
         let names = self.sys.input_names();
         let (i, limit, peak) = limits
             .iter()
@@ -485,12 +486,12 @@ fn mode(args: &Args, model: &Model, sys: &TapeSystem) -> Result<Mode, String> {
         (inputs, "an input")
     };
     let mut saturation = Saturation {
-        limits: spec_limits(model, sys),
+        limits: spec_limits(model, sys)?,
         anti_windup: !args.no_anti_windup,
     };
     for o in &args.saturate {
         let limit = number(o, "--limit")?;
-        if !(limit >= 0.0 && limit.is_finite()) {
+        if !nhpid_spec::rules::LIMIT_BOUND.admits(limit) {
             return Err(format!(
                 "--limit {}={}: the limit must be a non-negative number",
                 o.name,
@@ -507,8 +508,13 @@ fn mode(args: &Args, model: &Model, sys: &TapeSystem) -> Result<Mode, String> {
     Ok(Mode::Sampled(s))
 }
 
-/// The spec's `limit`s by input index, evaluated with the run's parameter values (`--set`).
-pub fn spec_limits<S: System + ?Sized>(model: &Model, sys: &S) -> Vec<(usize, f64)> {
+/// The spec's `limit`s by input index, evaluated with the run's parameter values (`--set`);
+/// `Err` names a limit those values make break [`LIMIT_BOUND`](nhpid_spec::rules::LIMIT_BOUND)
+/// (the rule a generated controller's `set_param` applies too).
+pub fn spec_limits<S: System + ?Sized>(
+    model: &Model,
+    sys: &S,
+) -> Result<Vec<(usize, f64)>, String> {
     let spec = model.system();
     let current = sys.params();
     let mut env = nhpid_spec::EvalEnv::initial(spec);
@@ -517,10 +523,24 @@ pub fn spec_limits<S: System + ?Sized>(model: &Model, sys: &S) -> Vec<(usize, f6
             *value = *x;
         }
     }
+    let bound = nhpid_spec::rules::LIMIT_BOUND;
     spec.inputs
         .iter()
         .enumerate()
-        .filter_map(|(i, input)| Some((i, input.limit.as_ref()?.expr.value.eval(&env))))
+        .filter_map(|(i, input)| Some((i, input, input.limit.as_ref()?.expr.value.eval(&env))))
+        .map(|(i, input, limit)| {
+            if bound.admits(limit) {
+                Ok((i, limit))
+            } else {
+                Err(format!(
+                    "the limit of `{}` is {} with these parameter values (--set); a limit must be \
+                     a {} number",
+                    input.name,
+                    compact(limit),
+                    bound.word()
+                ))
+            }
+        })
         .collect()
 }
 

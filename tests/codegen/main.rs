@@ -7,6 +7,7 @@ mod support;
 mod controller;
 mod controller_c_abi;
 mod controller_contract;
+mod controller_limits;
 mod current;
 mod differential;
 mod factor_generated;

@@ -120,6 +120,8 @@ pub struct CApi {
     input_names: Vec<String>,
     param_names: Vec<String>,
     tracking: bool,
+    /// The parameters some spec limit reads (`set_param` re-evaluates those limits).
+    limit_params: Vec<String>,
     type_name: String,
     module: String,
 }
@@ -155,6 +157,7 @@ impl CApi {
             input_names: sys.inputs.iter().map(|i| i.name.clone()).collect(),
             param_names: names.settable().0,
             tracking: model.tracking().is_some(),
+            limit_params: crate::controller::params_limits_read(model, &names),
             type_name: format!("{}Controller", names.type_name),
             module: names.module.clone(),
         }
@@ -316,9 +319,22 @@ impl CApi {
                 ("name", Ty::ConstCharPtr),
                 ("value", Ty::Real),
             ],
-            doc: vec![format!(
-                "Sets a parameter or gain by its spec name (the names: {p}PARAM_NAMES)."
-            )],
+            doc: {
+                let mut doc = vec![format!(
+                    "Sets a parameter or gain by its spec name (the names: {p}PARAM_NAMES)."
+                )];
+                if !self.limit_params.is_empty() {
+                    doc.push(format!(
+                        "A limit that reads {} is re-evaluated with the new value (as `nhpid",
+                        self.limit_params.join(" or ")
+                    ));
+                    doc.push(format!(
+                        "simulate --set` does); {p}ERR_INVALID_PARAM, nothing changed, when one would"
+                    ));
+                    doc.push("be negative or not finite.".into());
+                }
+                doc
+            },
             body: quote! {
                 if ctl.is_null() || name.is_null() {
                     return ERR_NULL;

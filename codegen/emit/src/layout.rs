@@ -97,6 +97,12 @@ impl SystemNames {
     /// The names `set_param` can change (the spec's parameters unless they are fixed, then the
     /// gains) with the struct field each one writes (`self.j`, `self.kp`), in that order.
     pub fn settable(&self) -> (Vec<String>, Vec<TokenStream>) {
+        self.settable_in("self")
+    }
+
+    /// [`settable`](Self::settable) with the fields of `receiver` (`next.j`).
+    pub fn settable_in(&self, receiver: &str) -> (Vec<String>, Vec<TokenStream>) {
+        let receiver = crate::expr::ident(receiver);
         let gains = ["kp", "kd", "ki"];
         let params = self.param_struct_fields();
         let names = self.param_names[..params.len()]
@@ -110,7 +116,7 @@ impl SystemNames {
             .chain(gains)
             .map(|f| {
                 let f = crate::expr::ident(f);
-                quote!(self.#f)
+                quote!(#receiver.#f)
             })
             .collect();
         (names, fields)

@@ -52,6 +52,12 @@ pub fn gain_bound(name: &str) -> Option<GainBound> {
     }
 }
 
+/// What a command's limit `|c| ≤ L` satisfies wherever it comes from: a `limit` item evaluated
+/// at run-time parameter values (`nhpid simulate --set`, a generated controller's `set_param`)
+/// and `--limit NAME=L`. A finite number `≥ 0` (`0` holds the command at zero; an input with no
+/// limit is left out of the `limit` item).
+pub const LIMIT_BOUND: GainBound = GainBound::NonNegative;
+
 /// Why the gains must satisfy their bounds (the note of [`codes::BAD_GAINS`]).
 pub const GAIN_NOTE: &str =
     "the closed loop is stable only for kp > 0, kd > 0, ki ≥ 0 (and the paper's bounds)";

@@ -12,6 +12,9 @@
 //! sample), [`settings`] (limits, integral state, parameters) and [`support`] (the functions
 //! the methods call).
 
+mod limits;
+
+pub(crate) use limits::params_limits_read;
 mod module;
 mod settings;
 mod support;

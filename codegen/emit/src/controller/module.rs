@@ -225,6 +225,15 @@ impl<'a> ControllerModule<'a> {
         } else {
             vec![quote!(#real::INFINITY); self.model.dim()]
         };
+        let follow_doc = if self.limits_follow_params() {
+            quote! {
+                ///
+                /// Evaluated at the spec's parameter values: a limit that reads a parameter
+                /// follows it through [`set_param`](Self::set_param) ([`limits`](Self::limits)).
+            }
+        } else {
+            quote!()
+        };
         quote! {
             /// Dimension `n` of the configuration space (length of `v` and `z`).
             pub const DIM: usize = #nl;
@@ -238,6 +247,7 @@ impl<'a> ControllerModule<'a> {
             pub const INPUT_NAMES: [&'static str; #kl] = [#(#input_names),*];
             /// The spec's limits of the commands (`limit` item; infinite: none), one per input,
             /// or per force component without inputs.
+            #follow_doc
             pub const LIMITS: [#real; #kcl] = [#(#spec_limits),*];
             /// Parameter names as [`set_param`](Self::set_param) knows them: the spec's, then the gains.
             pub const PARAMS: [&'static str; #np] = [#(#all_names),*];

@@ -115,7 +115,11 @@ impl ControllerModule<'_> {
     /// definition, as `nhpid simulate --set` does).
     fn param_methods(&self) -> TokenStream {
         let real = &self.real;
-        let (all_names, all_fields) = self.names.settable();
+        // With limits that follow parameters, the value is written into a copy, checked with
+        // the limits it moves, and the copy kept only if they obey the rule.
+        let follow = self.follow_limits();
+        let receiver = if follow.is_empty() { "self" } else { "next" };
+        let (all_names, all_fields) = self.names.settable_in(receiver);
         let set_arms = all_names.iter().zip(&all_fields).map(|(n, f)| {
             match nhpid_spec::rules::gain_bound(n) {
                 Some(nhpid_spec::rules::GainBound::Positive) => quote! {
@@ -130,6 +134,39 @@ impl ControllerModule<'_> {
             }
         });
         let (every_name, every_value) = self.names.all_params();
+        let set_body = if follow.is_empty() {
+            quote! {
+                let slot = match name {
+                    #(#set_arms)*
+                    _ => return Err(ControlError::UnknownParam),
+                };
+                *slot = value;
+                Ok(())
+            }
+        } else {
+            quote! {
+                let mut next = *self;
+                let slot = match name {
+                    #(#set_arms)*
+                    _ => return Err(ControlError::UnknownParam),
+                };
+                *slot = value;
+                #follow
+                *self = next;
+                Ok(())
+            }
+        };
+        let limits_doc = if follow.is_empty() {
+            quote!()
+        } else {
+            quote! {
+                ///
+                /// A spec `limit` that reads the parameter is re-evaluated with the new value and
+                /// replaces that command's limit in force, as `nhpid simulate --set` does
+                /// (`InvalidParam` for a value that makes one negative or not finite, and then
+                /// nothing changes).
+            }
+        };
         let get_arms = every_name
             .iter()
             .zip(&every_value)
@@ -152,16 +189,12 @@ impl ControllerModule<'_> {
             /// (`kp > 0`, `kd > 0`, `ki ≥ 0`, as for `nhpid simulate --set`). A parameter that
             /// makes the metric indefinite is refused by the next `update` (an error, `z`
             /// unchanged), never turned into a non-finite `z`.
+            #limits_doc
             pub fn set_param(&mut self, name: &str, value: #real) -> Result<(), ControlError> {
                 if !value.is_finite() {
                     return Err(ControlError::InvalidInput { what: "parameter value" });
                 }
-                let slot = match name {
-                    #(#set_arms)*
-                    _ => return Err(ControlError::UnknownParam),
-                };
-                *slot = value;
-                Ok(())
+                #set_body
             }
         }
     }

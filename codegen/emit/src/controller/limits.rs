@@ -1,0 +1,202 @@
+//! The spec's `limit`s that read parameters: `set_param` re-evaluates them, so the saturation
+//! bound follows a parameter as it does under `nhpid simulate --set`, with the one rule both
+//! apply ([`LIMIT_BOUND`](nhpid_spec::rules::LIMIT_BOUND)).
+//!
+//! A limit that reads no parameter is the constant `LIMITS` holds; a spec without
+//! parameter-dependent limits (every shipped one) gets none of this code.
+
+use super::module::ControllerModule;
+use crate::expr::float_lit;
+use nhpid_spec::rules::{GainBound, LIMIT_BOUND};
+use nhpid_spec::{BinOp, Expr, Func};
+use proc_macro2::{Literal, TokenStream};
+use quote::quote;
+
+/// One command whose spec limit reads parameters.
+struct Following {
+    /// The command's index in `limits`.
+    command: usize,
+    /// The limit expression, reading the parameter fields.
+    value: TokenStream,
+    /// The parameters it reads (indices into the spec's parameters).
+    reads: Vec<usize>,
+}
+
+impl ControllerModule<'_> {
+    /// The commands whose limit reads a parameter `set_param` can change (none when the
+    /// parameters are compiled in as constants).
+    fn following(&self) -> Vec<Following> {
+        if self.names.params_fixed() {
+            return Vec::new();
+        }
+        let sys = self.model.system();
+        sys.inputs
+            .iter()
+            .enumerate()
+            .filter_map(|(command, input)| {
+                let expr = &input.limit.as_ref()?.expr.value;
+                let mut reads = Vec::new();
+                params_read(expr, &mut reads);
+                reads.sort_unstable();
+                reads.dedup();
+                (!reads.is_empty()).then(|| Following {
+                    command,
+                    value: self.value_of(expr),
+                    reads,
+                })
+            })
+            .collect()
+    }
+
+    /// Whether some limit follows a parameter (so `set_param` re-evaluates limits).
+    pub fn limits_follow_params(&self) -> bool {
+        !self.following().is_empty()
+    }
+
+    /// The statement `set_param` runs after writing parameter `name` into `next`: each limit
+    /// that reads it, re-evaluated, `InvalidParam` when one breaks the rule. Empty without
+    /// parameter-dependent limits.
+    pub fn follow_limits(&self) -> TokenStream {
+        let following = self.following();
+        if following.is_empty() {
+            return quote!();
+        }
+        let real = &self.real;
+        let admits = match LIMIT_BOUND {
+            GainBound::Positive => quote!(limit > 0.0),
+            GainBound::NonNegative => quote!(limit >= 0.0),
+        };
+        let sys = self.model.system();
+        let arms = (0..sys.params.len()).filter_map(|p| {
+            let mine: Vec<&Following> = following.iter().filter(|f| f.reads.contains(&p)).collect();
+            if mine.is_empty() {
+                return None;
+            }
+            let name = &sys.params[p].name;
+            let sets = mine.iter().map(|f| {
+                let (k, value) = (Literal::usize_unsuffixed(f.command), &f.value);
+                quote!(next.limits[#k] = admitted(#value, #name)?;)
+            });
+            Some(quote!(if name == #name { #(#sets)* }))
+        });
+        quote! {
+            // The spec's limits that read the parameter follow it (as `nhpid simulate --set`).
+            let admitted = |limit: #real, name: &'static str| {
+                if limit.is_finite() && #admits {
+                    Ok(limit)
+                } else {
+                    Err(ControlError::InvalidParam { name })
+                }
+            };
+            #(#arms)else*
+        }
+    }
+
+    /// A parameter-only spec expression as Rust over `next`'s fields, evaluated as the spec's
+    /// evaluator does (integer powers by `powi`), parenthesised where precedence needs it.
+    fn value_of(&self, e: &Expr) -> TokenStream {
+        self.term(e).0
+    }
+
+    /// [`value_of`](Self::value_of) with the precedence of the result: 1 a sum, 2 a product,
+    /// 3 a negation, 4 an atom or a method call.
+    fn term(&self, e: &Expr) -> (TokenStream, u8) {
+        let at_least = |e: &Expr, prec: u8| {
+            let (t, p) = self.term(e);
+            if p < prec { quote!((#t)) } else { t }
+        };
+        match e {
+            Expr::Num(n) => {
+                let x = n.to_f64();
+                (float_lit(x), if x.is_sign_negative() { 3 } else { 4 })
+            }
+            Expr::Param(p) => {
+                let f = crate::expr::ident(&self.names.param_fields[*p]);
+                (quote!(next.#f), 4)
+            }
+            Expr::Let(_, body) => self.term(body),
+            Expr::Neg(a) => {
+                let a = at_least(a, 3);
+                (quote!(-#a), 3)
+            }
+            Expr::Binary(BinOp::Pow, a, b) => {
+                let a = at_least(a, 4);
+                match b.without_lets() {
+                    Expr::Num(n) if n.den == 1 && n.num.abs() <= 64 => {
+                        let k = Literal::i32_unsuffixed(n.num as i32);
+                        (quote!(#a.powi(#k)), 4)
+                    }
+                    b => {
+                        let b = self.value_of(b);
+                        (quote!(#a.powf(#b)), 4)
+                    }
+                }
+            }
+            Expr::Binary(op, a, b) => {
+                // Left-associative: the right operand of `-` and `/` binds one level tighter.
+                let (prec, right, op) = match op {
+                    BinOp::Add => (1, 1, quote!(+)),
+                    BinOp::Sub => (1, 2, quote!(-)),
+                    BinOp::Mul => (2, 2, quote!(*)),
+                    BinOp::Div => (2, 3, quote!(/)),
+                    BinOp::Pow => unreachable!("matched above"),
+                };
+                let (a, b) = (at_least(a, prec), at_least(b, right));
+                (quote!(#a #op #b), prec)
+            }
+            Expr::Call(f, a) => {
+                let a = at_least(a, 4);
+                let method = crate::expr::ident(match f {
+                    Func::Sin => "sin",
+                    Func::Cos => "cos",
+                    Func::Tan => "tan",
+                    Func::Exp => "exp",
+                    Func::Ln => "ln",
+                    Func::Sqrt => "sqrt",
+                    Func::Atan => "atan",
+                });
+                (quote!(#a.#method()), 4)
+            }
+            // The checker admits numbers, parameters and functions of them only in a limit.
+            Expr::Coord(_) | Expr::Entry { .. } | Expr::Vel(_) | Expr::Dot(_) | Expr::Time => {
+                unreachable!("a limit is a constant expression (checked)")
+            }
+        }
+    }
+}
+
+/// The names of the parameters some spec limit reads and `set_param` can change (none when the
+/// parameters are compiled in as constants), in spec order: what the C header documents.
+pub fn params_limits_read(
+    model: &nhpid_model::Model,
+    names: &crate::layout::SystemNames,
+) -> Vec<String> {
+    if names.params_fixed() {
+        return Vec::new();
+    }
+    let sys = model.system();
+    let mut reads = Vec::new();
+    for limit in sys.inputs.iter().filter_map(|i| i.limit.as_ref()) {
+        params_read(&limit.expr.value, &mut reads);
+    }
+    reads.sort_unstable();
+    reads.dedup();
+    reads
+        .into_iter()
+        .map(|p| sys.params[p].name.clone())
+        .collect()
+}
+
+/// The parameters `e` reads.
+fn params_read(e: &Expr, out: &mut Vec<usize>) {
+    match e {
+        Expr::Param(p) => out.push(*p),
+        Expr::Neg(a) | Expr::Call(_, a) | Expr::Dot(a) => params_read(a, out),
+        Expr::Let(_, body) => params_read(body, out),
+        Expr::Binary(_, a, b) => {
+            params_read(a, out);
+            params_read(b, out);
+        }
+        Expr::Num(_) | Expr::Coord(_) | Expr::Entry { .. } | Expr::Vel(_) | Expr::Time => {}
+    }
+}
