@@ -16,6 +16,22 @@ const SPEC: &str = "tests/data/limit_reads_param.nhpid";
 /// more torque than either limit.
 const Q0: [f64; 3] = [1.0, -0.1, 0.6];
 
+/// `nhpid simulate` of the spec sampled at 100 Hz for 0.02 s with `--set SET` and `extra`.
+fn sampled_run(set: &str, extra: &[&str]) -> (i32, String, String) {
+    let mut args = vec![
+        "simulate",
+        SPEC,
+        "--sample-rate",
+        "100",
+        "--t-end",
+        "0.02",
+        "--set",
+        set,
+    ];
+    args.extend(extra);
+    status_and_text(&nhpid(&args))
+}
+
 #[test]
 fn set_param_moves_the_limits_that_read_the_parameter() {
     let mut c = Controller::default();
@@ -55,16 +71,7 @@ fn a_value_that_makes_a_limit_invalid_is_refused_and_changes_nothing() {
     // Zero holds the command at zero (the rule is `≥ 0`, as for `--limit`).
     c.set_param("tau_max", 0.0).unwrap();
     assert_eq!(c.limits(), &[0.0, 0.0]);
-    let (code, _, err) = status_and_text(&nhpid(&[
-        "simulate",
-        SPEC,
-        "--sample-rate",
-        "100",
-        "--t-end",
-        "0.02",
-        "--set",
-        "tau_max=-1",
-    ]));
+    let (code, _, err) = sampled_run("tau_max=-1", &[]);
     assert_eq!(code, 2, "{err}");
     assert!(
         err.contains("the limit of `tau_r` is -1 with these parameter values (--set)"),
@@ -78,18 +85,7 @@ fn a_value_that_makes_a_limit_invalid_is_refused_and_changes_nothing() {
 fn the_controller_and_the_cli_set_run_clip_at_the_same_bound() {
     let json = scratch("controller_limits", "set.json");
     let json_arg = json.to_str().unwrap();
-    let (code, out, err) = status_and_text(&nhpid(&[
-        "simulate",
-        SPEC,
-        "--sample-rate",
-        "100",
-        "--t-end",
-        "0.02",
-        "--set",
-        "tau_max=0.5",
-        "--json",
-        json_arg,
-    ]));
+    let (code, out, err) = sampled_run("tau_max=0.5", &["--json", json_arg]);
     assert_eq!(code, 0, "{err}");
     assert!(
         out.contains("|tau_r| ≤ 0.5") && out.contains("|tau_l| ≤ 0.5"),

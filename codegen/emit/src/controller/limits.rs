@@ -8,7 +8,7 @@
 use super::module::ControllerModule;
 use crate::expr::float_lit;
 use nhpid_spec::rules::{GainBound, LIMIT_BOUND};
-use nhpid_spec::{BinOp, Expr, Func};
+use nhpid_spec::{BinOp, Expr};
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 
@@ -146,15 +146,8 @@ impl ControllerModule<'_> {
             }
             Expr::Call(f, a) => {
                 let a = at_least(a, 4);
-                let method = crate::expr::ident(match f {
-                    Func::Sin => "sin",
-                    Func::Cos => "cos",
-                    Func::Tan => "tan",
-                    Func::Exp => "exp",
-                    Func::Ln => "ln",
-                    Func::Sqrt => "sqrt",
-                    Func::Atan => "atan",
-                });
+                // Each of the language's functions is the float method of its name (`ln`, `atan`).
+                let method = crate::expr::ident(nhpid_spec::vocab::func_name(*f));
                 (quote!(#a.#method()), 4)
             }
             // The checker admits numbers, parameters and functions of them only in a limit.
