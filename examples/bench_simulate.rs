@@ -25,8 +25,8 @@ include!("generated/ntrailer_3.rs");
 #[path = "bench_support/mod.rs"]
 mod bench_support;
 
-use bench_support::{Report, callgrind_instructions, callgrind_instructions_of, median};
-use nhpid::interp::{Backend, HOT_AFTER, JitOptions, TapeSystem, initial_state};
+use bench_support::{Report, callgrind_instructions_in, callgrind_instructions_of, median};
+use nhpid::interp::{Backend, JitOptions, TapeSystem, initial_state};
 use nhpid::runtime::reference::{HandSphere, HandUnicycle};
 use nhpid::runtime::{Method, SimOptions, State, System, simulate};
 use nhpid_jit::Settings;
@@ -104,6 +104,13 @@ fn passes(sys: &dyn System, batch: &[State], n: usize) {
     }
 }
 
+/// [`passes`], the loop callgrind counts (`--toggle-collect`): kept out of line so that it has a
+/// name of its own.
+#[inline(never)]
+fn measured_passes(sys: &dyn System, batch: &[State], n: usize) {
+    passes(sys, batch, n);
+}
+
 /// Steps per second of a fixed-step method over 10 s at `dt = 1e-3`, best of 3.
 fn steps_per_second(sys: &dyn System, x0: &State, method: Method) -> f64 {
     let opts = SimOptions::new(10.0)
@@ -119,11 +126,15 @@ fn steps_per_second(sys: &dyn System, x0: &State, method: Method) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Instructions per rhs call: callgrind at two pass counts, differenced.
+/// Instructions per rhs call: callgrind inside the measured loop at two pass counts,
+/// differenced.
 fn rhs_instructions(sys: usize, imp: &str, batch: usize) -> Option<f64> {
     let (small, large) = (4usize, 24usize);
     let count = |p: usize| {
-        callgrind_instructions(&["--rhs".into(), sys.to_string(), imp.into(), p.to_string()])
+        callgrind_instructions_in(
+            "bench_simulate::measured_passes",
+            &["--rhs".into(), sys.to_string(), imp.into(), p.to_string()],
+        )
     };
     let (a, b) = (count(small)?, count(large)?);
     Some((b as f64 - a as f64) / ((large - small) * batch) as f64)
@@ -191,7 +202,7 @@ fn closed_loop_blocks(loaded: &nhpid::load::Loaded) -> Vec<BlockKind> {
     let s = TapeSystem::with_jit(
         &loaded.model,
         JitOptions {
-            hot_after: 0,
+            hot_after: Some(0),
             ..JitOptions::default()
         },
     )
@@ -203,7 +214,19 @@ fn closed_loop_blocks(loaded: &nhpid::load::Loaded) -> Vec<BlockKind> {
     s.evaluator().compiled_blocks()
 }
 
+/// The largest number of interpreted evaluations before the JIT compiles a block of the
+/// closed loop.
+fn hot_after_max(loaded: &nhpid::load::Loaded) -> u32 {
+    let s = TapeSystem::with_backend(&loaded.model, Backend::Jit).expect("tapes");
+    closed_loop_blocks(loaded)
+        .iter()
+        .filter_map(|&k| s.evaluator().hot_after(k))
+        .max()
+        .unwrap_or(0)
+}
+
 /// Wall time of compiling `blocks` with `settings`, one module per block as the JIT does.
+#[inline(never)]
 fn compile_ms(eval: &Evaluator, blocks: &[BlockKind], settings: Settings) -> f64 {
     let t = Instant::now();
     let compiler = nhpid_jit::Compiler::new(settings).expect("host supported");
@@ -215,11 +238,15 @@ fn compile_ms(eval: &Evaluator, blocks: &[BlockKind], settings: Settings) -> f64
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// Callgrind's count of compiling `scope` (`loop`, `all`) minus building the evaluator alone.
+/// Callgrind's count inside [`compile_ms`] compiling `scope` (`loop`, `all`) minus setting up
+/// the code generator alone.
 fn compile_instructions(sys: usize, scope: &str, settings: Settings) -> Option<f64> {
     let name = settings_name(settings).replace(", ", "-");
     let count = |sc: &str| {
-        callgrind_instructions(&["--compile".into(), sys.to_string(), sc.into(), name.clone()])
+        callgrind_instructions_in(
+            "bench_simulate::compile_ms",
+            &["--compile".into(), sys.to_string(), sc.into(), name.clone()],
+        )
     };
     Some(count(scope)? as f64 - count("none")? as f64)
 }
@@ -232,9 +259,10 @@ fn main() {
         let loaded = model(sys);
         let s = system(sys, &args[at + 2], &loaded).expect("implementation");
         let batch = states(s.as_ref(), &initial_state(loaded.model.system()));
-        // Past the JIT's threshold first, so that both counts include the compile.
-        passes(s.as_ref(), &batch, 1 + HOT_AFTER as usize / batch.len());
-        passes(s.as_ref(), &batch, n);
+        // Past the JIT's thresholds first, so that both counts include the compile.
+        let warm = hot_after_max(&loaded);
+        passes(s.as_ref(), &batch, 1 + warm as usize / batch.len());
+        measured_passes(s.as_ref(), &batch, n);
         return;
     }
     if let Some(at) = args.iter().position(|a| a == "--compile") {
@@ -253,12 +281,16 @@ fn main() {
     }
     let mut report = Report::new(
         "Closed-loop rhs: generated code, JIT, interpreter",
-        "`cargo run --release --example bench_simulate -- --markdown docs/perf/bench_simulate.md`. \
-         ns per closed-loop rhs: median over 15 interleaved rounds (each round times every \
+        &format!(
+            "`cargo run --release --example bench_simulate -- {}--markdown docs/perf/bench_simulate.md`. {}",
+            if callgrind_this(3) { "--n12 " } else { "" },
+            "ns per closed-loop rhs: median over 15 interleaved rounds (each round times every \
          implementation once over a fixed batch of states along a run); instructions per rhs: \
-         callgrind, the difference of 24 and 4 passes over the batch after a warm-up past the JIT's threshold (N = 12 only with `--n12`); steps/s: best of 3 runs of \
+         callgrind inside the measured loop only (`--toggle-collect`; the model's build varies from run to run), the difference of 24 and 4 passes over the batch after a warm-up past the JIT's threshold (N = 12 only with `--n12`); steps/s: best of 3 runs of \
          10 s at dt = 1e-3 (rk4, lie4 on the sphere). The JIT compiles each block on its own when it becomes hot; \
-         the compile tables below time that per block.",
+         the compile tables below time that per block. Once the closed loop's rhs block is compiled, `TapeSystem::rhs` \
+         calls its native code directly with the state's slices (no evaluator, counter or copy in between)."
+        ),
     );
     report.line(
         "| system | implementation | rhs ns/call | instructions/rhs | vs generated | steps/s |",
@@ -266,6 +298,8 @@ fn main() {
     report.line("|---|---|---:|---:|---:|---:|");
     // Per system: ns an rhs costs the interpreter more than the JIT (the rent-or-buy figure).
     let mut interp_saving = Vec::new();
+    // Per system: (instructions, median ns) of generated, JIT, interpreter.
+    let mut summary: Vec<[(Option<f64>, Option<f64>); 3]> = Vec::new();
     for (si, &(name, _, method)) in SYSTEMS.iter().enumerate() {
         let loaded = model(si);
         let x0 = initial_state(loaded.model.system());
@@ -302,6 +336,10 @@ fn main() {
                 .map(|k| median(ns[k].clone()))
         };
         interp_saving.push(med("interpreter").zip(med("jit")).map(|(i, j)| i - j));
+        summary.push(["generated", "jit", "interpreter"].map(|imp| {
+            let k = impls.iter().position(|(i, _)| *i == imp);
+            (k.and_then(|k| instr[k]), med(imp))
+        }));
         for (k, (imp, s)) in impls.iter().enumerate() {
             let sps = steps_per_second(s.as_ref(), &x0, method);
             let ratio = match (instr[k], generated) {
@@ -317,10 +355,44 @@ fn main() {
         }
     }
     report.line("");
+    summary_table(&mut report, &summary);
+    report.line("");
     compile_tables(&mut report, &interp_saving);
     report.line("");
     startup(&mut report);
     report.finish();
+}
+
+/// Generated code, JIT and interpreter side by side: callgrind instructions per closed-loop rhs
+/// and their ratios to the generated code's, next to the wall-clock medians.
+fn summary_table(report: &mut Report, summary: &[[(Option<f64>, Option<f64>); 3]]) {
+    report.line(
+        "Per closed-loop rhs, side by side: instructions (callgrind, as above) and ns (median of \
+         the interleaved rounds above). No generated file for N = 12 is committed (it is 0.9 MB \
+         of Rust), so its ratio has no denominator.",
+    );
+    report.line("");
+    report.line(
+        "| system | generated instructions | JIT instructions | interpreter instructions | JIT ÷ generated | interpreter ÷ generated | generated ns | JIT ns | interpreter ns |",
+    );
+    report.line("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for (&(name, ..), row) in SYSTEMS.iter().zip(summary) {
+        let [(gi, gn), (ji, jn), (ii, inn)] = *row;
+        let count = |x: Option<f64>| fmt_opt(x, |v| format!("{v:.0}"));
+        let ns = |x: Option<f64>| fmt_opt(x, |v| format!("{v:.1}"));
+        let ratio = |a: Option<f64>| fmt_opt(a.zip(gi).map(|(a, g)| a / g), |r| format!("{r:.2}×"));
+        report.line(&format!(
+            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            count(gi),
+            count(ji),
+            count(ii),
+            ratio(ji),
+            ratio(ii),
+            ns(gn),
+            ns(jn),
+            ns(inn)
+        ));
+    }
 }
 
 /// What compiling costs: the closed loop's blocks and every block, wall and callgrind, with the
@@ -328,15 +400,16 @@ fn main() {
 /// configurations side by side (compile of the closed loop, rhs time).
 fn compile_tables(report: &mut Report, interp_saving: &[Option<f64>]) {
     report.line(&format!(
-        "JIT compile, default settings ({}; each block compiles after {HOT_AFTER} interpreted \
-         evaluations): median of 3, one module per block. Break-even: closed-loop compile ÷ (interpreter − JIT ns per rhs).",
+        "JIT compile, default settings ({}; each block compiles after the interpreted evaluations \
+         its size in operations predicts to repay the compile, `nhpid_jit::hot_after`): median of 3, one module per block. \
+         Break-even: closed-loop compile ÷ (interpreter − JIT ns per rhs), measured; threshold: the closed loop's blocks' predicted counts.",
         settings_name(Settings::default())
     ));
     report.line("");
     report.line(
-        "| system | closed-loop blocks | compile ms | compile instructions | every block: ms | instructions | break-even rhs calls |",
+        "| system | closed-loop blocks | operations | compile ms | compile instructions | every block: ms | instructions | break-even rhs calls | threshold |",
     );
-    report.line("|---|---|---:|---:|---:|---:|---:|");
+    report.line("|---|---|---:|---:|---:|---:|---:|---:|---:|");
     for (si, &(name, ..)) in SYSTEMS.iter().enumerate() {
         let loaded = model(si);
         let eval = Evaluator::new(&loaded.model).expect("tapes");
@@ -350,21 +423,35 @@ fn compile_tables(report: &mut Report, interp_saving: &[Option<f64>]) {
         };
         let (ms_loop, ms_all) = (timed(&blocks), timed(&BlockKind::ALL));
         let instr = |scope: &str| {
-            if callgrind_this(si) {
+            // Every block of N = 12 compiles for 20 s; under valgrind that is most of an hour.
+            if callgrind_this(si) && (si < 3 || scope == "loop") {
                 fmt_opt(compile_instructions(si, scope, Settings::default()), |x| {
                     format!("{x:.3e}")
                 })
+            } else if callgrind_this(si) {
+                "— (not run under valgrind)".to_string()
             } else {
                 "— (`--n12`)".to_string()
             }
         };
         let names: Vec<&str> = blocks.iter().map(|b| b.name()).collect();
+        let views: Vec<_> = blocks.iter().filter_map(|&k| eval.block_view(k)).collect();
+        let ops: Vec<String> = views
+            .iter()
+            .map(|v| nhpid_jit::block_ops(v).to_string())
+            .collect();
+        let thresholds: Vec<String> = views
+            .iter()
+            .map(|v| nhpid_jit::hot_after(v).to_string())
+            .collect();
         report.line(&format!(
-            "| {name} | {} | {ms_loop:.2} | {} | {ms_all:.2} | {} | {} |",
+            "| {name} | {} | {} | {ms_loop:.2} | {} | {ms_all:.2} | {} | {} | {} |",
             names.join(", "),
+            ops.join(", "),
             instr("loop"),
             instr("all"),
             fmt_opt(interp_saving[si], |d| format!("{:.0}", ms_loop * 1e6 / d)),
+            thresholds.join(", "),
         ));
     }
     report.line("");
@@ -386,7 +473,7 @@ fn compile_tables(report: &mut Report, interp_saving: &[Option<f64>]) {
                     &loaded.model,
                     JitOptions {
                         settings: *s,
-                        hot_after: 0,
+                        hot_after: Some(0),
                     },
                 )
                 .expect("tapes")
