@@ -36,8 +36,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 UNICYCLE = str(ROOT / "specs" / "unicycle.nhpid")
 CALLS = 2000
 # Calls made before anything is measured: more than the evaluations after which the JIT
-# compiles a block (`HOT_AFTER` in `src/interp/backend.rs`), so every figure is the compiled
-# code's, as in a long-running loop.
+# compiles a block (at most `MAX_CALLS` = 2048, `codegen/jit/src/threshold.rs`), so every
+# figure is the compiled code's, as in a long-running loop.
 WARM_UP = 10_000
 
 
