@@ -7,8 +7,14 @@ mod ctl {
     nhpid::controller!("tests/data/limit_reads_param.nhpid");
 }
 
+mod chain {
+    nhpid::controller!("tests/data/limit_let_chain.nhpid");
+}
+
+use crate::support::deadline::nhpid_within;
 use crate::support::{nhpid, scratch, status_and_text};
 use ctl::{ControlError, LimitReadsParamController as Controller};
+use std::time::Duration;
 
 const SPEC: &str = "tests/data/limit_reads_param.nhpid";
 
@@ -106,4 +112,40 @@ fn the_controller_and_the_cli_set_run_clip_at_the_same_bound() {
         first, u,
         "the CLI's first held command and the controller's"
     );
+}
+
+/// `tests/data/limit_let_chain.nhpid`'s `tau_l` limit at `tau_max`: the chain of means, in the
+/// spec's order of operations.
+fn chain_limit(tau_max: f64) -> f64 {
+    let (mut prev, mut last) = (tau_max, 2.0 * tau_max);
+    for _ in 2..40 {
+        (prev, last) = (last, (last + prev) * 0.5);
+    }
+    last
+}
+
+/// A limit read through a chain of `let`s that share their bodies is emitted at the chain's
+/// size, each `let` bound once: expanding the DAG into its tree (about 2^40 nodes here) never
+/// finished.
+#[test]
+fn a_limit_read_through_a_let_chain_is_emitted_at_the_chains_size() {
+    let spec = "tests/data/limit_let_chain.nhpid";
+    let out = nhpid_within(
+        &["generate", "--controller", spec],
+        Duration::from_secs(120),
+    )
+    .expect("generate --controller finished");
+    let (stdout, stderr) = crate::support::text(&out);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(
+        stdout.matches("let let_a39 =").count(),
+        1,
+        "the last `let` bound once, in the one `set_param` arm that reads it"
+    );
+    assert!(stdout.len() < 200_000, "{} bytes", stdout.len());
+
+    let mut c = chain::LimitLetChainController::default();
+    assert_eq!(c.limits(), &[1.5, chain_limit(1.5)]);
+    c.set_param("tau_max", 0.5).unwrap();
+    assert_eq!(c.limits(), &[0.5, chain_limit(0.5)]);
 }

@@ -10,7 +10,7 @@ use crate::expr::float_lit;
 use nhpid_spec::rules::{GainBound, LIMIT_BOUND};
 use nhpid_spec::{BinOp, Expr};
 use proc_macro2::{Literal, TokenStream};
-use quote::quote;
+use quote::{ToTokens, quote};
 
 /// One command whose spec limit reads parameters.
 struct Following {
@@ -94,8 +94,29 @@ impl ControllerModule<'_> {
 
     /// A parameter-only spec expression as Rust over `next`'s fields, evaluated as the spec's
     /// evaluator does (integer powers by `powi`), parenthesised where precedence needs it.
+    ///
+    /// Each `let` the expression reads is bound once, in dependency order, and named where it is
+    /// used: a chain of `let`s that each use the previous two stays the size the spec wrote, not
+    /// the exponentially larger tree it stands for.
     fn value_of(&self, e: &Expr) -> TokenStream {
-        self.term(e).0
+        let mut lets = Vec::new();
+        lets_in_order(e, &mut Vec::new(), &mut lets);
+        let value = self.term(e).0;
+        if lets.is_empty() {
+            return value;
+        }
+        let bindings = lets.iter().map(|(k, body)| {
+            let name = self.let_ident(*k);
+            let body = self.term(body).0;
+            quote!(let #name = #body;)
+        });
+        quote!({ #(#bindings)* #value })
+    }
+
+    /// The local that holds `let` `k`'s value: its spec name, prefixed so that no `let` can
+    /// shadow the generated code's own names (`next`, `limit`, `name`).
+    fn let_ident(&self, k: usize) -> proc_macro2::Ident {
+        crate::expr::ident(&format!("let_{}", self.model.system().lets[k].name))
     }
 
     /// [`value_of`](Self::value_of) with the precedence of the result: 1 a sum, 2 a product,
@@ -114,7 +135,7 @@ impl ControllerModule<'_> {
                 let f = crate::expr::ident(&self.names.param_fields[*p]);
                 (quote!(next.#f), 4)
             }
-            Expr::Let(_, body) => self.term(body),
+            Expr::Let(k, _) => (self.let_ident(*k).into_token_stream(), 4),
             Expr::Neg(a) => {
                 let a = at_least(a, 3);
                 (quote!(-#a), 3)
@@ -126,8 +147,8 @@ impl ControllerModule<'_> {
                         let k = Literal::i32_unsuffixed(n.num as i32);
                         (quote!(#a.powi(#k)), 4)
                     }
-                    b => {
-                        let b = self.value_of(b);
+                    _ => {
+                        let b = self.term(b).0;
                         (quote!(#a.powf(#b)), 4)
                     }
                 }
@@ -180,16 +201,41 @@ pub fn params_limits_read(
         .collect()
 }
 
-/// The parameters `e` reads.
+/// The parameters `e` reads, each `let` body looked into once.
 fn params_read(e: &Expr, out: &mut Vec<usize>) {
-    match e {
-        Expr::Param(p) => out.push(*p),
-        Expr::Neg(a) | Expr::Call(_, a) | Expr::Dot(a) => params_read(a, out),
-        Expr::Let(_, body) => params_read(body, out),
-        Expr::Binary(_, a, b) => {
-            params_read(a, out);
-            params_read(b, out);
+    let found = std::cell::RefCell::new(Vec::new());
+    e.any_node(&|n| {
+        if let Expr::Param(p) = n {
+            found.borrow_mut().push(*p);
         }
-        Expr::Num(_) | Expr::Coord(_) | Expr::Entry { .. } | Expr::Vel(_) | Expr::Time => {}
+        false
+    });
+    out.extend(found.into_inner());
+}
+
+/// The `let`s `e` reads, directly or through other `let`s, each once and after the `let`s its
+/// body reads (post-order over the DAG; `seen` is indexed by the `let`'s index).
+fn lets_in_order<'e>(e: &'e Expr, seen: &mut Vec<bool>, out: &mut Vec<(usize, &'e Expr)>) {
+    match e {
+        Expr::Let(k, body) => {
+            if seen.len() <= *k {
+                seen.resize(k + 1, false);
+            }
+            if !std::mem::replace(&mut seen[*k], true) {
+                lets_in_order(body, seen, out);
+                out.push((*k, body));
+            }
+        }
+        Expr::Neg(a) | Expr::Call(_, a) | Expr::Dot(a) => lets_in_order(a, seen, out),
+        Expr::Binary(_, a, b) => {
+            lets_in_order(a, seen, out);
+            lets_in_order(b, seen, out);
+        }
+        Expr::Num(_)
+        | Expr::Param(_)
+        | Expr::Coord(_)
+        | Expr::Entry { .. }
+        | Expr::Vel(_)
+        | Expr::Time => {}
     }
 }
