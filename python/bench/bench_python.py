@@ -186,7 +186,7 @@ def main():
             f"on {datetime.date.today()} ({machine}); do not edit by hand.\n\n"
             f"{table}\n\n"
             "Method: the extension and the command are release builds "
-            "(`pip install ./python`, `cargo build --release`). The Rust column of `ctl.update` "
+            "(`pip install ./python` or `maturin develop --release`, and `cargo build --release`). The Rust column of `ctl.update` "
             "is the same update (`controller_step` and the anti-windup clamp) run in a loop from "
             "Rust inside the extension, into buffers of its own; the Python column adds the call "
             "from Python, reading `q` and `v` in place and the two numpy results written where "
