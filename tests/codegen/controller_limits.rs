@@ -108,6 +108,10 @@ fn the_controller_and_the_cli_set_run_clip_at_the_same_bound() {
     let mut c = Controller::default();
     c.set_param("tau_max", 0.5).unwrap();
     let u = c.update(&Q0, &[0.0; 3], 0.01).unwrap().u;
+    assert!(
+        u.iter().all(|x| x.abs() == 0.5),
+        "both commands saturated: {u:?}"
+    );
     assert_eq!(
         first, u,
         "the CLI's first held command and the controller's"
@@ -138,7 +142,7 @@ fn a_limit_read_through_a_let_chain_is_emitted_at_the_chains_size() {
     let (stdout, stderr) = crate::support::text(&out);
     assert!(out.status.success(), "{stderr}");
     assert_eq!(
-        stdout.matches("let let_a39 =").count(),
+        stdout.matches("let let_a39: f64 =").count(),
         1,
         "the last `let` bound once, in the one `set_param` arm that reads it"
     );
@@ -148,4 +152,32 @@ fn a_limit_read_through_a_let_chain_is_emitted_at_the_chains_size() {
     assert_eq!(c.limits(), &[1.5, chain_limit(1.5)]);
     c.set_param("tau_max", 0.5).unwrap();
     assert_eq!(c.limits(), &[0.5, chain_limit(0.5)]);
+}
+
+mod exprs {
+    nhpid::controller!("tests/data/limit_exprs.nhpid");
+}
+
+/// `tests/data/limit_exprs.nhpid`'s limits at `(r, tau_max)`, written as the spec's tree
+/// evaluates them (`pow` with an integer exponent is `powi`).
+fn exprs_limits(r: f64, tau_max: f64) -> [f64; 2] {
+    let s2 = 2f64.sqrt();
+    [
+        tau_max * (r / 0.1),
+        (tau_max - (r - 0.1)) * r.powi(-1) * 0.1 * 2f64.sqrt() / s2,
+    ]
+}
+
+/// The emitted limit is the spec's expression bit for bit: parentheses a right operand of the
+/// same precedence needs, float methods on numbers and on a `let` of numbers, a negative
+/// integer power; setting a parameter to the value it has changes no bit.
+#[test]
+fn limit_expressions_are_evaluated_as_the_spec_evaluates_them() {
+    let mut c = exprs::LimitExprsController::default();
+    assert_eq!(c.limits(), &exprs_limits(0.1, 1.5));
+    c.set_param("r", 0.1).unwrap();
+    assert_eq!(c.limits(), &exprs_limits(0.1, 1.5), "the same value");
+    c.set_param("r", 0.3).unwrap();
+    c.set_param("tau_max", 0.7).unwrap();
+    assert_eq!(c.limits(), &exprs_limits(0.3, 0.7));
 }

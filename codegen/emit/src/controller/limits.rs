@@ -105,10 +105,12 @@ impl ControllerModule<'_> {
         if lets.is_empty() {
             return value;
         }
+        let real = &self.real;
         let bindings = lets.iter().map(|(k, body)| {
             let name = self.let_ident(*k);
             let body = self.term(body).0;
-            quote!(let #name = #body;)
+            // Typed, so that a `let` of numbers alone can receive a float method (`c.sqrt()`).
+            quote!(let #name: #real = #body;)
         });
         quote!({ #(#bindings)* #value })
     }
@@ -117,6 +119,24 @@ impl ControllerModule<'_> {
     /// shadow the generated code's own names (`next`, `limit`, `name`).
     fn let_ident(&self, k: usize) -> proc_macro2::Ident {
         crate::expr::ident(&format!("let_{}", self.model.system().lets[k].name))
+    }
+
+    /// `e` as the receiver of a float method: a number typed with the scalar's suffix
+    /// (`2f64.sqrt()`; an untyped `2.0.sqrt()` does not compile), anything else as an atom.
+    fn receiver(&self, e: &Expr) -> TokenStream {
+        if let Expr::Num(n) = e {
+            let x = n.to_f64();
+            let lit: Literal = format!("{}{}", x.abs(), self.real)
+                .parse()
+                .expect("digits and a suffix are a literal");
+            return if x.is_sign_negative() {
+                quote!((-#lit))
+            } else {
+                quote!(#lit)
+            };
+        }
+        let (t, p) = self.term(e);
+        if p < 4 { quote!((#t)) } else { t }
     }
 
     /// [`value_of`](Self::value_of) with the precedence of the result: 1 a sum, 2 a product,
@@ -141,32 +161,57 @@ impl ControllerModule<'_> {
                 (quote!(-#a), 3)
             }
             Expr::Binary(BinOp::Pow, a, b) => {
-                let a = at_least(a, 4);
+                let a = self.receiver(a);
+                // The spec's rule (`nhpid_spec`'s `pow`): `powi` when the exponent's value is an
+                // integer of magnitude at most 64, `powf` otherwise; decided here when the
+                // exponent is a number, by the same test at run time when it is not.
+                let integer = |e: &Expr| match e.without_lets() {
+                    Expr::Num(n) if n.den == 1 && n.num.abs() <= 64 => Some(n.num as i32),
+                    _ => None,
+                };
+                let exponent = match b.without_lets() {
+                    Expr::Neg(k) => integer(k).map(|k| -k),
+                    b => integer(b),
+                };
+                if let Some(k) = exponent {
+                    let k = Literal::i32_unsuffixed(k);
+                    return (quote!(#a.powi(#k)), 4);
+                }
                 match b.without_lets() {
-                    Expr::Num(n) if n.den == 1 && n.num.abs() <= 64 => {
-                        let k = Literal::i32_unsuffixed(n.num as i32);
-                        (quote!(#a.powi(#k)), 4)
+                    Expr::Num(n) => {
+                        let b = float_lit(n.to_f64());
+                        (quote!(#a.powf(#b)), 4)
                     }
                     _ => {
-                        let b = self.term(b).0;
-                        (quote!(#a.powf(#b)), 4)
+                        let (real, b) = (&self.real, self.term(b).0);
+                        let pow = quote! {{
+                            let (base, exponent): (#real, #real) = (#a, #b);
+                            if exponent.fract() == 0.0 && exponent.abs() <= 64.0 {
+                                base.powi(exponent as i32)
+                            } else {
+                                base.powf(exponent)
+                            }
+                        }};
+                        (pow, 4)
                     }
                 }
             }
             Expr::Binary(op, a, b) => {
-                // Left-associative: the right operand of `-` and `/` binds one level tighter.
-                let (prec, right, op) = match op {
-                    BinOp::Add => (1, 1, quote!(+)),
-                    BinOp::Sub => (1, 2, quote!(-)),
-                    BinOp::Mul => (2, 2, quote!(*)),
-                    BinOp::Div => (2, 3, quote!(/)),
+                // Left-associative, and evaluated as the spec's tree says: an operand of the same
+                // precedence on the right keeps its parentheses (`a * (b / c)` is not
+                // `a * b / c` in floating point).
+                let (prec, op) = match op {
+                    BinOp::Add => (1, quote!(+)),
+                    BinOp::Sub => (1, quote!(-)),
+                    BinOp::Mul => (2, quote!(*)),
+                    BinOp::Div => (2, quote!(/)),
                     BinOp::Pow => unreachable!("matched above"),
                 };
-                let (a, b) = (at_least(a, prec), at_least(b, right));
+                let (a, b) = (at_least(a, prec), at_least(b, prec + 1));
                 (quote!(#a #op #b), prec)
             }
             Expr::Call(f, a) => {
-                let a = at_least(a, 4);
+                let a = self.receiver(a);
                 // Each of the language's functions is the float method of its name (`ln`, `atan`).
                 let method = crate::expr::ident(nhpid_spec::vocab::func_name(*f));
                 (quote!(#a.#method()), 4)
