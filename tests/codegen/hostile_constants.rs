@@ -46,22 +46,7 @@ fn run(sys: &dyn System, x0: &State) -> Trajectory {
 
 #[track_caller]
 fn assert_agree(a: &Trajectory, b: &Trajectory) {
-    assert_eq!(a.samples.len(), b.samples.len());
-    for (x, y) in a.samples.iter().zip(&b.samples) {
-        let (sx, sy) = (&x.state, &y.state);
-        for (u, w) in
-            sx.q.iter()
-                .chain(&sx.v)
-                .chain(&sx.z)
-                .zip(sy.q.iter().chain(&sy.v).chain(&sy.z))
-        {
-            assert!(
-                (u - w).abs() <= 1e-9 * (1.0 + u.abs()),
-                "t = {}: {u} vs {w}",
-                x.t
-            );
-        }
-    }
+    crate::support::assert_trajectories_agree(a, b, 1e-9);
 }
 
 #[test]

@@ -27,21 +27,8 @@ fn tape(path: &str) -> (TapeSystem, nhpid::runtime::State) {
 
 #[track_caller]
 fn assert_agree(a: &Trajectory, b: &Trajectory, tol: f64) {
-    assert_eq!(a.samples.len(), b.samples.len());
+    crate::support::assert_trajectories_agree(a, b, tol);
     for (x, y) in a.samples.iter().zip(&b.samples) {
-        let (sx, sy) = (&x.state, &y.state);
-        for (u, w) in
-            sx.q.iter()
-                .chain(&sx.v)
-                .chain(&sx.z)
-                .zip(sy.q.iter().chain(&sy.v).chain(&sy.z))
-        {
-            assert!(
-                (u - w).abs() <= tol * (1.0 + u.abs()),
-                "t = {}: {u} vs {w}",
-                x.t
-            );
-        }
         assert!((x.morse - y.morse).abs() <= tol * (1.0 + x.morse.abs()));
     }
 }

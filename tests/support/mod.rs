@@ -47,3 +47,29 @@ pub fn scratch(dir: &str, name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
 }
+
+/// Two runs agree sample by sample: the same number of samples, and every `q`, `v`, `z` entry
+/// within `tol` relative (`|a − b| ≤ tol (1 + |a|)`).
+#[track_caller]
+pub fn assert_trajectories_agree(
+    a: &nhpid::runtime::Trajectory,
+    b: &nhpid::runtime::Trajectory,
+    tol: f64,
+) {
+    assert_eq!(a.samples.len(), b.samples.len());
+    for (x, y) in a.samples.iter().zip(&b.samples) {
+        let (sx, sy) = (&x.state, &y.state);
+        for (u, w) in
+            sx.q.iter()
+                .chain(&sx.v)
+                .chain(&sx.z)
+                .zip(sy.q.iter().chain(&sy.v).chain(&sy.z))
+        {
+            assert!(
+                (u - w).abs() <= tol * (1.0 + u.abs()),
+                "t = {}: {u} vs {w}",
+                x.t
+            );
+        }
+    }
+}

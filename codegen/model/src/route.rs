@@ -298,7 +298,8 @@ pub(crate) type Solver<'a> = Box<dyn Solve + 'a>;
 /// in the plan on first use.
 pub(crate) trait Solve {
     /// The primal part `u` of `[[G, Aᵀ], [A, 0]] [u; μ] = [g; h]` (`h = None`: zero), all that
-    /// most blocks need.
+    /// most blocks need. By default the primal part of [`kkt`](Self::kkt); a route whose
+    /// reduced system can give `u` without the multipliers overrides it.
     fn primal(
         &mut self,
         ctx: &mut Ctx,
@@ -306,7 +307,9 @@ pub(crate) trait Solve {
         label: &str,
         g: &[Id],
         h: Option<&[Id]>,
-    ) -> Vec<Id>;
+    ) -> Vec<Id> {
+        self.kkt(ctx, pb, label, g, h).0
+    }
 
     /// `(u, μ)`. Routes whose reduced system has no multipliers solve the full one (blocks
     /// that need multipliers ask for a full solver up front).

@@ -115,17 +115,6 @@ impl<'a> ClosedSolver<'a> {
 }
 
 impl Solve for ClosedSolver<'_> {
-    fn primal(
-        &mut self,
-        ctx: &mut Ctx,
-        pb: &mut PlanBuilder,
-        label: &str,
-        g: &[Id],
-        h: Option<&[Id]>,
-    ) -> Vec<Id> {
-        self.kkt(ctx, pb, label, g, h).0
-    }
-
     fn kkt(
         &mut self,
         ctx: &mut Ctx,

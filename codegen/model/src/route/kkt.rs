@@ -84,17 +84,6 @@ impl<'a> KktSolver<'a> {
 }
 
 impl Solve for KktSolver<'_> {
-    fn primal(
-        &mut self,
-        ctx: &mut Ctx,
-        pb: &mut PlanBuilder,
-        label: &str,
-        g: &[Id],
-        h: Option<&[Id]>,
-    ) -> Vec<Id> {
-        self.kkt(ctx, pb, label, g, h).0
-    }
-
     fn kkt(
         &mut self,
         ctx: &mut Ctx,
